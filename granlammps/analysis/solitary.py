@@ -1,0 +1,59 @@
+"""Solitary wave in an ordered chain: speed, amplitude, width, energy shares.
+
+All functions work on :class:`~granlammps.results.Result` arrays (first
+realization) and bead positions x [m]; the fit window is a bead range
+[first, last] in which the wave has formed (away from the struck end and the
+far end).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Window:
+    """Beads ``first``..``last`` (inclusive) where the wave is fully formed."""
+
+    first: int
+    last: int
+
+    @classmethod
+    def default(cls, n_beads: int) -> "Window":
+        """Skip 20 beads at the struck end (formation) and 20 % at the far end."""
+        first = min(20, n_beads // 4)
+        return cls(first, max(first + 2, int(0.8 * n_beads)))
+
+
+def speed(x: np.ndarray, peak_time: np.ndarray, w: Window) -> float:
+    """Wave speed [m/s]: slope of bead position against the time of its peak force."""
+    idx = np.arange(w.first, w.last + 1)
+    slope, _ = np.polyfit(peak_time[idx], x[idx], 1)
+    return float(slope)
+
+
+def amplitude(peak_force: np.ndarray, w: Window) -> float:
+    """Mean peak force [N] over the window (total force (2.3) if given F_m per bead)."""
+    return float(np.mean(peak_force[w.first : w.last + 1]))
+
+
+def energy_means(time: np.ndarray, ke: np.ndarray, pe: np.ndarray, t0: float, t1: float, c: float) -> tuple[float, float]:
+    """Time means of KE/C and PE/C over [t0, t1] (trapezoidal), C the impact energy [J]."""
+    sel = (time >= t0) & (time <= t1)
+    span = time[sel][-1] - time[sel][0]
+    ke_m = np.trapezoid(ke[sel], time[sel]) / span
+    pe_m = np.trapezoid(pe[sel], time[sel]) / span
+    return float(ke_m / c), float(pe_m / c)
+
+
+def width_beads(force_history: np.ndarray, time: np.ndarray, wave_speed: float, spacing: float) -> float:
+    """Spatial width of the pulse in bead diameters, from one contact's force history.
+
+    The duration over which the contact force exceeds 1 % of its peak,
+    times the wave speed, divided by the bead spacing (one diameter).
+    """
+    f = force_history
+    above = np.flatnonzero(f > 0.01 * f.max())
+    duration = time[above[-1]] - time[above[0]]
+    return float(duration * wave_speed / spacing)

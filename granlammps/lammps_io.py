@@ -1,0 +1,120 @@
+"""All LAMMPS input text: the data file and the input deck (from ``templates/``).
+
+Numbers are written with ``%.17g`` so that the deck reproduces the scene to
+the last bit.  The deck runs on its own (``lmp -in in.<name>.lmp`` from its
+folder); the Python runner executes the same text, stopping before the final
+``run`` to drive the run itself.
+"""
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .observables import Observables
+from .particles import Particles
+
+#: Names LAMMPS objects get in every deck (computes, dumps).
+CONTACTS = "contacts"
+CONTACT_IDS = "contact_ids"
+KE = "ke_total"
+DUMP = "traj"
+DUMP_FILE = "traj.dump"
+DISPLACEMENT = "disp"
+
+
+@dataclass(frozen=True)
+class Deck:
+    """A rendered input deck: ``setup`` (everything but the run) and ``run_line``."""
+
+    setup: str
+    run_line: str
+    data_name: str
+    deck_name: str
+
+    @property
+    def text(self) -> str:
+        return self.setup + self.run_line
+
+
+def data_file_text(p: Particles, title: str) -> str:
+    """The LAMMPS data file (``atom_style sphere``) of ``p``."""
+    out = io.StringIO()
+    out.write(f"granlammps {__version__} data file: {title}\n\n")
+    out.write(f"{p.n} atoms\n{p.n_types} atom types\n\n")
+    for lo, hi, ax in zip(p.box_lo, p.box_hi, "xyz"):
+        out.write(f"{lo:.17g} {hi:.17g} {ax}lo {ax}hi\n")
+    ids = np.arange(1, p.n + 1)
+    atoms = np.column_stack([ids, p.types + 1, 2.0 * p.radii, p.densities, p.positions])
+    out.write("\nAtoms # sphere\n\n")
+    np.savetxt(out, atoms, fmt=["%d", "%d"] + ["%.17g"] * 5)
+    vel = np.column_stack([ids, p.velocities, np.zeros((p.n, 3))])
+    out.write("\nVelocities\n\n")
+    np.savetxt(out, vel, fmt=["%d"] + ["%.17g"] * 6)
+    return out.getvalue()
+
+
+def pair_coeff_lines(p: Particles) -> str:
+    """``pair_coeff I I hertz/material E 0.0 nu tangential linear_nohistory 0.0 0.0`` per type.
+
+    LAMMPS mixes unlike types (I J) from these, as SPEC.md §1 checked.
+    """
+    return "\n".join(
+        f"pair_coeff      {t + 1} {t + 1} hertz/material {E:.17g} 0.0 {nu:.17g} tangential linear_nohistory 0.0 0.0"
+        for t, (E, nu) in enumerate(zip(p.type_E, p.type_nu))
+    )
+
+
+def observable_lines(obs: Observables, every: int) -> str:
+    """Computes and dumps for exactly the requested observables."""
+    lines = []
+    if obs.needs_contacts:
+        lines.append(f"compute         {CONTACTS} all pair/local dist force fx fy fz cutoff radius")
+        lines.append(f"compute         {CONTACT_IDS} all property/local patom1 patom2 cutoff radius")
+    if obs.energy:
+        lines.append(f"compute         {KE} all ke")
+    if obs.histories:
+        lines.append(f"compute         {DISPLACEMENT} all displace/atom")
+        lines.append(
+            f"dump            {DUMP} all custom {every} {DUMP_FILE} id type x y z vx vy vz "
+            f"c_{DISPLACEMENT}[1] c_{DISPLACEMENT}[2] c_{DISPLACEMENT}[3]"
+        )
+        lines.append(f"dump_modify     {DUMP} sort id format float %20.15g")
+    return "\n".join(lines) if lines else "# (none requested)"
+
+
+def boundary(p: Particles) -> str:
+    """``p`` for periodic directions, ``m`` (shrink-wrapped, never smaller than the data-file box) otherwise; z periodic in 2D."""
+    flags = ["p" if per else "m" for per in p.periodic]
+    if p.dimension == 2:
+        flags[2] = "p"
+    return " ".join(flags)
+
+
+def render_deck(p: Particles, obs: Observables, dt: float, steps: int, name: str, title: str) -> Deck:
+    """Fill ``templates/granular.lmp.in`` for these particles and observables."""
+    template = resources.files("granlammps.templates").joinpath("granular.lmp.in").read_text()
+    data_name, deck_name = f"{name}.data", f"in.{name}.lmp"
+    fields = dict(
+        version=__version__, title=title, deck_name=deck_name, dimension=p.dimension, boundary=boundary(p),
+        data_name=data_name, pair_coeffs=pair_coeff_lines(p), skin=f"{0.2 * p.radii.min():.17g}",
+        dt=f"{dt:.17g}", enforce2d="fix             planar all enforce2d" if p.dimension == 2 else "",
+        observables=observable_lines(obs, obs.every), thermo_every=max(1, steps), steps="{steps}",
+    )
+    text = template.format(**fields)
+    head, sep, _ = text.rpartition("run             {steps}")
+    assert sep, "template must end with the run line"
+    return Deck(setup=head, run_line=f"run             {steps}\n", data_name=data_name, deck_name=deck_name)
+
+
+def write_inputs(p: Particles, deck: Deck, directory: Path, title: str) -> tuple[Path, Path]:
+    """Write the data file and the deck into ``directory``; return their paths."""
+    directory.mkdir(parents=True, exist_ok=True)
+    data_path, deck_path = directory / deck.data_name, directory / deck.deck_name
+    data_path.write_text(data_file_text(p, title))
+    deck_path.write_text(deck.text)
+    return data_path, deck_path

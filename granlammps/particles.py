@@ -1,0 +1,75 @@
+"""Spheres ready for a particle engine: the common form of every scene.
+
+Per sphere: position [m], radius [m], density [kg/m^3] (mass = 4/3 pi R^3 rho,
+also in 2D), velocity [m/s] and a type index; per type: E [Pa] and nu (LAMMPS
+holds E and nu per type only).  Knows nothing of LAMMPS syntax.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import require
+
+#: LAMMPS stores a pair-coefficient table of size ntypes^2; beyond this many
+#: distinct materials a per-sphere property belongs in the chain engine.
+MAX_TYPES = 64
+
+
+@dataclass
+class Particles:
+    """Spheres with per-type elastic constants; ``types`` are 0-based here."""
+
+    positions: np.ndarray
+    radii: np.ndarray
+    densities: np.ndarray
+    velocities: np.ndarray
+    types: np.ndarray
+    type_E: np.ndarray
+    type_nu: np.ndarray
+    box_lo: np.ndarray
+    box_hi: np.ndarray
+    periodic: tuple[bool, bool, bool]
+    dimension: int
+    axis: int
+
+    @classmethod
+    def from_per_sphere(cls, positions, radii, densities, E, nu, velocities, periodic, dimension, axis, box=None):
+        """Group per-sphere (E, nu) into types; box defaults to the bounding box + one diameter."""
+        E = np.asarray(E, float)
+        nu = np.asarray(nu, float)
+        pairs, types = np.unique(np.stack([E, nu], axis=1), axis=0, return_inverse=True)
+        require(
+            len(pairs) <= MAX_TYPES, "E (per sphere)",
+            f"at most {MAX_TYPES} distinct (E, nu) values for LAMMPS, which holds E per type; "
+            "random Young's modulus per bead is a chain-engine scene (--engine chain)", len(pairs),
+        )
+        positions = np.asarray(positions, float)
+        radii = np.asarray(radii, float)
+        if box is None:
+            pad = 2.0 * radii.max()
+            lo, hi = positions.min(axis=0) - pad, positions.max(axis=0) + pad
+            if dimension == 2:
+                lo[2], hi[2] = -pad, pad
+        else:
+            lo, hi = (np.asarray(b, float) for b in box)
+        return cls(
+            positions=positions, radii=radii, densities=np.asarray(densities, float),
+            velocities=np.asarray(velocities, float), types=types.ravel().astype(int),
+            type_E=pairs[:, 0].copy(), type_nu=pairs[:, 1].copy(), box_lo=lo, box_hi=hi,
+            periodic=tuple(bool(p) for p in periodic), dimension=int(dimension), axis=int(axis),
+        )
+
+    @property
+    def n(self) -> int:
+        return len(self.radii)
+
+    @property
+    def n_types(self) -> int:
+        return len(self.type_E)
+
+    @property
+    def masses(self) -> np.ndarray:
+        """Sphere masses [kg] (4/3 pi R^3 rho, in 2D too)."""
+        return 4.0 / 3.0 * np.pi * self.radii**3 * self.densities

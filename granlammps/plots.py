@@ -1,0 +1,65 @@
+"""Figure functions: each takes arrays (SI units) and an optional ``ax``, returns the axes."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _axes(ax):
+    if ax is None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4))
+    return ax
+
+
+def new_figure(ncols: int = 1, nrows: int = 1, width: float = 7.0, height: float = 4.0):
+    """A figure with a grid of axes (Agg backend, no screen needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False)
+    return fig, axes.ravel()
+
+
+def velocity_histories(time, lines, markers=None, beads=(), ax=None, line_label="chain RK4", marker_label="LAMMPS"):
+    """Bead velocities [m/s] against time [ms]: ``lines`` (T, nb) as lines, ``markers`` as dots."""
+    ax = _axes(ax)
+    t_ms = np.asarray(time) * 1e3
+    step = max(1, len(t_ms) // 80)
+    for j, bead in enumerate(beads):
+        (line,) = ax.plot(t_ms, lines[:, j], lw=1.2, label=f"bead {bead} ({line_label})" if j == 0 else f"bead {bead}")
+        if markers is not None:
+            ax.plot(t_ms[::step], markers[::step, j], "o", ms=3, mfc="none", color=line.get_color(),
+                    label=marker_label if j == 0 else None)
+    ax.set_xlabel("time t [ms]")
+    ax.set_ylabel("bead velocity v [m/s]")
+    ax.legend(fontsize=7, ncol=2)
+    return ax
+
+
+def energy_error(time, series: dict, ax=None):
+    """Relative energy error |E(t) - E(0)|/E(0) per engine against time [ms] (log y)."""
+    ax = _axes(ax)
+    for label, energy in series.items():
+        err = np.abs(energy - energy[0]) / energy[0]
+        ax.semilogy(np.asarray(time) * 1e3, np.maximum(err, 1e-17), label=label)
+    ax.set_xlabel("time t [ms]")
+    ax.set_ylabel("|E(t) - E(0)| / E(0)")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def peak_force_profile(x, profiles: dict, ax=None, ylabel="peak total force F_m [N]"):
+    """Peak force per bead against position x [m] for several labelled profiles."""
+    ax = _axes(ax)
+    for label, (fm, style) in profiles.items():
+        ax.plot(x, fm, style, ms=3, label=label)
+    ax.set_xlabel("bead position x [m]")
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    return ax

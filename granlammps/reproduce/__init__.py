@@ -1,0 +1,122 @@
+"""The reproduction catalog: one function per experiment id of SPEC.md.
+
+``run_experiment(id, mode, out, seed)`` calls the registered function with a
+:class:`Context` and writes ``out/id/result.json``, ``out/id/data.h5`` and
+``out/id/*.png`` (rank 0 only; every rank runs the LAMMPS parts).
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from ..errors import require
+from .catalog import ENTRIES
+
+DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
+_REGISTRY: dict[str, Callable] = {}
+#: Modules that register experiments (imported on first use).
+_MODULES = ("crosscheck",)
+MODES = ("quick", "full")
+
+
+@dataclass
+class Context:
+    """What an experiment function gets: mode, seed, output folder, MPI communicator."""
+
+    id: str
+    mode: str
+    seed: int
+    out: Path
+    comm: object = None
+
+    @property
+    def quick(self) -> bool:
+        return self.mode == "quick"
+
+    @property
+    def rank(self) -> int:
+        return 0 if self.comm is None else self.comm.rank
+
+
+@dataclass
+class Report:
+    """What an experiment function returns."""
+
+    values: dict
+    thesis: dict = field(default_factory=dict)
+    results: dict = field(default_factory=dict)
+    figures: dict = field(default_factory=dict)
+    engine: str = "chain"
+    notes: list = field(default_factory=list)
+
+
+def register(eid: str):
+    """Decorator: ``@register("crosscheck-chain")`` makes a function the reproduction of ``eid``."""
+    assert eid in DESCRIPTIONS, f"{eid} is not in the catalog"
+
+    def wrap(fn):
+        _REGISTRY[eid] = fn
+        return fn
+
+    return wrap
+
+
+def registry() -> dict[str, Callable]:
+    for mod in _MODULES:
+        importlib.import_module(f"{__name__}.{mod}")
+    return _REGISTRY
+
+
+def listing() -> str:
+    """The catalog as text: id, implemented or not, section, description."""
+    reg = registry()
+    width = max(len(e) for e in DESCRIPTIONS)
+    lines = []
+    for eid, (where, text) in DESCRIPTIONS.items():
+        mark = "implemented" if eid in reg else "planned    "
+        lines.append(f"{eid:<{width}}  {mark}  {where}: {text}")
+    return "\n".join(lines)
+
+
+def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", seed: int = 12345, comm=None) -> Path:
+    """Run experiment ``eid`` and write its files; returns ``out/eid``."""
+    require(eid in DESCRIPTIONS, "experiment id", "one of `granlammps reproduce --list`", eid)
+    reg = registry()
+    require(eid in reg, "experiment id", f"implemented (see `granlammps reproduce --list`); {eid} is planned", eid)
+    require(mode in MODES, "mode", f"one of {MODES}", mode)
+    folder = Path(out) / eid
+    ctx = Context(id=eid, mode=mode, seed=seed, out=folder, comm=comm)
+    t0 = time.perf_counter()
+    report = reg[eid](ctx)
+    wall = time.perf_counter() - t0
+    if ctx.rank == 0:
+        _write(ctx, report, wall)
+    return folder
+
+
+def _write(ctx: Context, report: Report, wall: float) -> None:
+    from ..results import _jsonable, save_results
+
+    ctx.out.mkdir(parents=True, exist_ok=True)
+    prov = {name: res.provenance for name, res in report.results.items()}
+    doc = {
+        "id": ctx.id, "mode": ctx.mode, "values": report.values, "thesis": report.thesis,
+        "engine": report.engine, "wall_s": wall, "seed": ctx.seed, "notes": report.notes, "provenance": prov,
+    }
+    save_results(ctx.out / "data.h5", report.results, attrs={"values": report.values})
+    for name, fig in report.figures.items():
+        fig.savefig(ctx.out / f"{name}.png", dpi=130, bbox_inches="tight")
+    _atomic_text(ctx.out / "result.json", json.dumps(doc, indent=2, default=_jsonable) + "\n")
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)

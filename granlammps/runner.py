@@ -1,0 +1,231 @@
+"""The LAMMPS engine: a scene's deck run through the LAMMPS Python module, on MPI.
+
+All ranks execute the same deck; LAMMPS owns the dynamics (velocity Verlet,
+``fix nve``).  Between chunks of steps the runner reads the requested
+observables: velocities gathered by atom id, per-contact forces from
+``compute pair/local`` (+ ``property/local patom1 patom2``) reduced per atom
+with ``np.bincount`` and summed over ranks.  Potential energy is
+V = (2/5) F delta with delta = R_i + R_j - dist, since ``pair granular`` does
+not tally energy.  Only rank 0 writes files.
+"""
+from __future__ import annotations
+
+import contextlib
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .errors import LammpsUnavailableError
+from .lammps_io import CONTACT_IDS, CONTACTS, DUMP_FILE, KE, render_deck, write_inputs
+from .observables import Observables
+from .particles import Particles
+from .results import Result, provenance
+
+INSTALL_HINT = (
+    "install the LAMMPS wheel with MPI support and mpi4py: pip install 'lammps[mpi]' mpi4py "
+    "(mpi4py.MPI must be imported before lammps so that libmpi.so.12 is found)"
+)
+
+
+def load_lammps():
+    """Import mpi4py.MPI, then lammps; return (MPI, lammps module) or raise LammpsUnavailableError."""
+    try:
+        from mpi4py import MPI
+    except ImportError as exc:
+        raise LammpsUnavailableError(f"mpi4py is not importable ({exc}); {INSTALL_HINT}") from exc
+    try:
+        import lammps
+    except (ImportError, OSError) as exc:
+        raise LammpsUnavailableError(f"the LAMMPS Python module cannot be loaded ({exc}); {INSTALL_HINT}") from exc
+    return MPI, lammps
+
+
+def event_steps(steps: int, obs: Observables) -> np.ndarray:
+    """Steps at which the runner must stop LAMMPS to observe (always includes 0 and ``steps``)."""
+    pts = [np.arange(0, steps + 1, obs.every)]
+    if obs.peak_force or obs.peak_ke:
+        pts.append(np.arange(0, steps + 1, obs.peak_every))
+    pts.append(np.array([0, steps]))
+    return np.unique(np.concatenate(pts))
+
+
+class _Observer:
+    """Reads observables out of a running LAMMPS instance (collective on all ranks)."""
+
+    def __init__(self, lmp, comm, p: Particles, obs: Observables, dt: float, steps: int):
+        self.lmp, self.comm, self.p, self.obs, self.dt = lmp, comm, p, obs, dt
+        n = p.n
+        self.masses = p.masses
+        n_samples = steps // obs.every + 1
+        self.i = 0
+        self.out: dict[str, np.ndarray] = {"time": np.arange(n_samples) * obs.every * dt}
+        if obs.velocity_beads:
+            self.out["velocity_beads"] = np.asarray(obs.velocity_beads)
+            self.out["velocity"] = np.zeros((1, n_samples, len(obs.velocity_beads)))
+        if obs.contact_forces:
+            self.out["contact_index"] = np.asarray(obs.contact_forces)
+            self.out["contact_force"] = np.zeros((1, n_samples, len(obs.contact_forces)))
+        if obs.energy:
+            self.out["ke"] = np.zeros((1, n_samples))
+            self.out["pe"] = np.zeros((1, n_samples))
+        if obs.peak_force:
+            self.out["peak_force"] = np.zeros((1, n))
+            self.out["peak_force_time"] = np.zeros((1, n))
+        if obs.peak_ke:
+            self.out["peak_ke"] = np.zeros((1, n))
+
+    # -- raw reads ------------------------------------------------------
+    def velocities(self) -> np.ndarray:
+        """(n, 3) velocities of all atoms ordered by id, on every rank."""
+        raw = self.lmp.gather_atoms("v", 1, 3)
+        return np.ctypeslib.as_array(raw).reshape(self.p.n, 3)
+
+    def contacts(self):
+        """This rank's contact rows: (i, j) 0-based atom indices, dist [m], force [N], (fx, fy, fz)."""
+        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+
+        vals = self.lmp.numpy.extract_compute(CONTACTS, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        ids = self.lmp.numpy.extract_compute(CONTACT_IDS, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        if vals is None or ids is None or np.size(vals) == 0:
+            return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), np.zeros((0, 3))
+        vals = np.atleast_2d(np.asarray(vals, float))
+        pairs = np.atleast_2d(np.asarray(ids)).astype(np.int64) - 1
+        return pairs, vals[:, 0], vals[:, 1], vals[:, 2:5]
+
+    # -- observation ----------------------------------------------------
+    def observe(self, step: int) -> None:
+        obs = self.obs
+        sample = step % obs.every == 0
+        peaks = (obs.peak_force or obs.peak_ke) and step % obs.peak_every == 0
+        if not (sample or peaks):
+            return
+        v = self.velocities() if (obs.velocity_beads or obs.peak_ke or obs.energy) else None
+        if obs.needs_contacts:
+            pairs, dist, fmag, fxyz = self.contacts()
+        if peaks and obs.peak_force:
+            self._peak_force(step, pairs, fxyz)
+        if peaks and obs.peak_ke:
+            ke = 0.5 * self.masses * np.sum(v * v, axis=1)
+            np.maximum(self.out["peak_ke"][0], ke, out=self.out["peak_ke"][0])
+        if sample:
+            self._sample(v, pairs if obs.needs_contacts else None, dist if obs.needs_contacts else None,
+                         fmag if obs.needs_contacts else None)
+
+    def _sample(self, v, pairs, dist, fmag) -> None:
+        obs, out, i = self.obs, self.out, self.i
+        self.i += 1
+        axis = self.p.axis
+        if obs.velocity_beads:
+            out["velocity"][0, i] = v[list(obs.velocity_beads), axis]
+        if obs.contact_forces:
+            per_contact = np.zeros(self.p.n - 1)
+            lo = pairs.min(axis=1)
+            chain = np.abs(pairs[:, 0] - pairs[:, 1]) == 1
+            np.add.at(per_contact, lo[chain], fmag[chain])
+            out["contact_force"][0, i] = self.comm.allreduce(per_contact)[list(obs.contact_forces)]
+        if obs.energy:
+            from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
+
+            out["ke"][0, i] = self.lmp.numpy.extract_compute(KE, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
+            overlap = self.p.radii[pairs[:, 0]] + self.p.radii[pairs[:, 1]] - dist
+            out["pe"][0, i] = self.comm.allreduce(float(0.4 * np.sum(fmag * np.maximum(overlap, 0.0))))
+
+    def _peak_force(self, step: int, pairs, fxyz) -> None:
+        """Running peak of the total compressive force (3.3) = |(sum_j |F_x|, sum_j |F_y|, sum_j |F_z|)|."""
+        n = self.p.n
+        absf = np.abs(fxyz)
+        sums = np.zeros((n, 3))
+        for d in range(3):
+            sums[:, d] = np.bincount(pairs[:, 0], absf[:, d], n) + np.bincount(pairs[:, 1], absf[:, d], n)
+        sums = self.comm.allreduce(sums)
+        total = np.sqrt(np.sum(sums * sums, axis=1))
+        peak, when = self.out["peak_force"][0], self.out["peak_force_time"][0]
+        new = total > peak
+        peak[new] = total[new]
+        when[new] = step * self.dt
+
+
+def run_lammps(p: Particles, obs: Observables, dt: float, steps: int, name: str, workdir=None, comm=None,
+               progress=None, seed=None, title: str | None = None) -> Result:
+    """Run particles ``p`` for ``steps`` steps of ``dt`` [s] in LAMMPS; return the observables.
+
+    ``workdir`` receives the data file, the deck and LAMMPS' log (a temporary
+    folder if None).  Collective: call on every rank of ``comm``.
+    """
+    MPI, lammps_mod = load_lammps()
+    comm = MPI.COMM_WORLD if comm is None else comm
+    title = title or name
+    deck = render_deck(p, obs, dt, steps, name, title)
+    with _workdir(workdir, comm) as wd:
+        if comm.rank == 0:
+            write_inputs(p, deck, wd, title)
+        comm.Barrier()
+        t0 = time.perf_counter()
+        with contextlib.chdir(wd):
+            lmp = lammps_mod.lammps(comm=comm, cmdargs=["-log", "log.lammps", "-screen", "none", "-nocite"])
+            try:
+                lmp.commands_string(deck.setup)
+                version = lmp.version()
+                out = _drive(lmp, comm, p, obs, dt, steps, progress)
+            finally:
+                lmp.close()
+        wall = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX)
+        if obs.histories:
+            from .trajectory import read_histories
+
+            out.update(read_histories(wd / DUMP_FILE, p, dt))
+    prov = provenance("lammps", dt, steps, wall, ranks=comm.size, seed=seed, lammps_version=version,
+                      integrator="velocity Verlet (fix nve)", deck=deck.deck_name)
+    return Result(engine="lammps", scene=name, arrays=out, provenance=prov)
+
+
+def _drive(lmp, comm, p, obs, dt, steps, progress) -> dict:
+    """Run in chunks between observation steps; return the observable arrays."""
+    observer = _Observer(lmp, comm, p, obs, dt, steps)
+    events = event_steps(steps, obs)
+    lmp.command("run 0 post no")
+    observer.observe(0)
+    bar = _progress(steps, progress, comm)
+    done = 0
+    for step in events[1:]:
+        lmp.command(f"run {step - done} pre no post no")
+        done = step
+        observer.observe(step)
+        if bar is not None:
+            bar.update(step - bar.n)
+    if bar is not None:
+        bar.close()
+    return observer.out
+
+
+def _progress(steps, progress, comm):
+    if comm.rank != 0 or progress is False or (progress is None and steps < 50_000):
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=steps, unit="step", desc="LAMMPS", disable=None if progress is None else False)
+
+
+@contextlib.contextmanager
+def _workdir(workdir, comm):
+    """The run folder: ``workdir`` or a temporary one shared by all ranks."""
+    if workdir is not None:
+        path = Path(workdir)
+        if comm.rank == 0:
+            path.mkdir(parents=True, exist_ok=True)
+        comm.Barrier()
+        yield path.resolve()
+        return
+    tmp = tempfile.mkdtemp(prefix="granlammps-") if comm.rank == 0 else None
+    tmp = comm.bcast(tmp, root=0)
+    try:
+        yield Path(tmp)
+    finally:
+        comm.Barrier()
+        if comm.rank == 0:
+            import shutil
+
+            shutil.rmtree(tmp, ignore_errors=True)
