@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import time
 
-from .chain import rk4
+from .chain import ChainSystem, rk4
 from .errors import require
+from .observables import Observables
 from .results import Result, provenance
 from .scene import ChainScene
 
@@ -17,11 +18,19 @@ ENGINES = ("chain", "lammps")
 
 def run_chain(scene: ChainScene, progress=None) -> Result:
     """The in-house RK4 chain solver on ``scene``."""
+    return run_chain_system(scene.to_system(), scene.dt, scene.steps, scene.observables, scene.name,
+                            seed=scene.seed, progress=progress)
+
+
+def run_chain_system(system: ChainSystem, dt: float, steps: int, observables: Observables, name: str,
+                     seed=None, progress=None, **extra) -> Result:
+    """The RK4 solver on a (batched) :class:`ChainSystem`; ``extra`` goes into the provenance."""
     t0 = time.perf_counter()
-    arrays = rk4(scene.to_system(), scene.dt, scene.steps, scene.observables, progress=progress)
+    arrays = rk4(system, dt, steps, observables, progress=progress)
     wall = time.perf_counter() - t0
-    prov = provenance("chain", scene.dt, scene.steps, wall, seed=scene.seed, integrator="classical RK4")
-    return Result(engine="chain", scene=scene.name, arrays=arrays, provenance=prov)
+    prov = provenance("chain", dt, steps, wall, seed=seed, integrator="classical RK4",
+                      batch=system.shape[0], beads=system.shape[1], **extra)
+    return Result(engine="chain", scene=name, arrays=arrays, provenance=prov)
 
 
 def run_lammps_scene(scene: ChainScene, workdir=None, comm=None, progress=None) -> Result:
