@@ -120,20 +120,77 @@ class _Forces:
         return tot
 
 
-def rk4(system: ChainSystem, dt: float, steps: int, observables: Observables, progress=None) -> dict:
+#: Output keys of ``_Recorder`` that the compiled path knows how to keep up to
+#: date (running peaks inside the kernel, the rest at the sample steps).  A
+#: recorder producing anything else runs on the NumPy reference loop.
+_JIT_KNOWN_OUTPUTS = frozenset({
+    "time", "velocity_beads", "velocity", "contact_index", "contact_force", "ke", "pe",
+    "u_history", "v_history", "peak_force", "peak_force_time", "peak_ke",
+    "virial",  # sampled by _Recorder.observe at the sample steps, like ke/pe
+})
+_PEAK_OUTPUTS = frozenset({"peak_force", "peak_force_time", "peak_ke"})
+KERNELS = ("auto", "numba", "numpy")
+
+
+class _CompiledForces(_Forces):
+    """:class:`_Forces` whose evaluation runs compiled (same arrays, bit-identical values)."""
+
+    def __init__(self, system: ChainSystem):
+        super().__init__(system)
+        B, N = system.shape
+        self._has2 = system.k2 is not None
+        if not self._has2:
+            self._k2 = self._d02 = self.d2 = self.f2 = np.zeros((B, 1))
+        else:
+            self._k2, self._d02 = system.k2, system.delta0_2
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        from . import chain_jit
+
+        s = self.s
+        chain_jit.forces_batch(u, s.k, s.delta0, self._has2, self._k2, self._d02, s.end_load, self.inv_m,
+                               self.d, self.f, self.d2, self.f2, self.acc)
+        return self.acc
+
+
+def rk4(system: ChainSystem, dt: float, steps: int, observables: Observables, progress=None,
+        kernel: str = "auto") -> dict:
     """Integrate ``steps`` classical RK4 steps of size ``dt`` [s].
 
     Returns the requested observables as arrays with a leading batch axis
     (see :class:`granlammps.results.Result` for names and units).
+
+    ``kernel``: "numpy" is the reference loop below; "numba" the compiled
+    loop of :mod:`granlammps.chain_jit` (same arithmetic, bit-identical
+    results, ~10-50x faster); "auto" takes numba when it is importable.
     """
     require(dt > 0, "time.dt_s", "> 0 s", dt)
     require(steps >= 1, "time.steps", ">= 1", steps)
+    require(kernel in KERNELS, "kernel", f"one of {KERNELS}", kernel)
     rec = _Recorder(system, dt, steps, observables)
     forces = _Forces(system)
     u = np.zeros(system.shape)
     v = system.v0.copy()
-    h, h2, h6 = dt, 0.5 * dt, dt / 6.0
     bar = _progress(steps, progress)
+    if kernel == "auto":
+        from . import chain_jit
+
+        kernel = "numba" if chain_jit.AVAILABLE and set(rec.out) <= _JIT_KNOWN_OUTPUTS else "numpy"
+    if kernel == "numba":
+        forces = _CompiledForces(system)
+        _rk4_compiled(system, dt, steps, observables, rec, forces, u, v, bar)
+    else:
+        _rk4_numpy(dt, steps, rec, forces, u, v, bar)
+    forces(u)
+    rec.observe(steps, u, v, forces)
+    if bar is not None:
+        bar.close()
+    return rec.arrays()
+
+
+def _rk4_numpy(dt, steps, rec, forces, u, v, bar) -> None:
+    """The reference: one RK4 step per Python iteration, observing every step."""
+    h, h2, h6 = dt, 0.5 * dt, dt / 6.0
     for step in range(steps):
         a1 = forces(u).copy()
         rec.observe(step, u, v, forces)
@@ -150,11 +207,41 @@ def rk4(system: ChainSystem, dt: float, steps: int, observables: Observables, pr
         v += h6 * (a1 + 2.0 * (a2 + a3) + a4)
         if bar is not None and step % 1000 == 999:
             bar.update(1000)
-    forces(u)
-    rec.observe(steps, u, v, forces)
-    if bar is not None:
-        bar.close()
-    return rec.arrays()
+
+
+def _rk4_compiled(system, dt, steps, obs, rec, forces, u, v, bar) -> None:
+    """The compiled loop between sample steps; ``rec`` observes at each sample step.
+
+    Running peaks are updated inside the kernel at every ``peak_every``-th
+    step; the recorder is only called where it samples something (every
+    ``obs.every`` steps), or only at the first and last step when nothing but
+    peaks is requested.
+    """
+    from . import chain_jit
+
+    if not set(rec.out) <= _JIT_KNOWN_OUTPUTS:
+        raise ValueError(f"the compiled chain kernel cannot record {sorted(set(rec.out) - _JIT_KNOWN_OUTPUTS)}")
+    s = system
+    B, N = s.shape
+    has2 = s.k2 is not None
+    k2 = s.k2 if has2 else np.zeros((B, 1))
+    d02 = s.delta0_2 if has2 else np.zeros((B, 1))
+    out = rec.out
+    do_force, do_ke = "peak_force" in out, "peak_ke" in out
+    dummy = np.zeros((B, 1))
+    peak_f = out["peak_force"] if do_force else dummy
+    peak_t = out["peak_force_time"] if do_force else dummy
+    peak_ke = out["peak_ke"] if do_ke else dummy
+    sampled = bool(set(out) - _PEAK_OUTPUTS - {"time"})
+    events = np.arange(0, steps, obs.every) if sampled else np.array([0])
+    events = np.append(events, steps)
+    for s0, s1 in zip(events[:-1], events[1:]):
+        forces(u)
+        rec.observe(int(s0), u, v, forces)
+        chain_jit.rk4_steps(u, v, s.masses, forces.inv_m, s.k, s.delta0, has2, k2, d02, s.end_load, float(dt),
+                            int(s0), int(s1 - s0), int(obs.peak_every), do_force, peak_f, peak_t, do_ke, peak_ke)
+        if bar is not None:
+            bar.update(int(s1 - s0))
 
 
 def _progress(steps: int, progress):
@@ -191,6 +278,8 @@ class _Recorder:
         if obs.histories:
             self.out["u_history"] = np.zeros((B, n_samples, N))
             self.out["v_history"] = np.zeros((B, n_samples, N))
+        if getattr(obs, "virial", False):
+            self.out["virial"] = np.zeros((B, n_samples))
         if obs.peak_force:
             self.out["peak_force"] = np.zeros((B, N))
             self.out["peak_force_time"] = np.zeros((B, N))
@@ -215,6 +304,8 @@ class _Recorder:
         if obs.histories:
             out["u_history"][:, i] = u
             out["v_history"][:, i] = v
+        if "virial" in out:
+            out["virial"][:, i] = np.sum(self.s.masses * v * u, axis=1)
 
     def _peaks(self, step: int, v, forces: _Forces) -> None:
         out = self.out

@@ -27,6 +27,8 @@ class Observables:
     energy:         ensemble kinetic and potential energy histories [J].
     histories:      displacement and velocity of every bead at every sample
                     (LAMMPS: a dump file read back with MDAnalysis).
+    virial:         virial G(t) = sum_i m_i v_i u_i [J s] at every sample
+                    (u from the reference state; chain engine only).
     """
 
     every: int = 10
@@ -37,6 +39,7 @@ class Observables:
     peak_ke: bool = False
     energy: bool = False
     histories: bool = False
+    virial: bool = False
 
     def __post_init__(self):
         require(int(self.every) == self.every and self.every >= 1, "observables.every", "an integer >= 1 (steps)", self.every)

@@ -43,7 +43,7 @@ class Particles:
         require(
             len(pairs) <= MAX_TYPES, "E (per sphere)",
             f"at most {MAX_TYPES} distinct (E, nu) values for LAMMPS, which holds E per type; "
-            "random Young's modulus per bead is a chain-engine scene (--engine chain)", len(pairs),
+            "random Young's modulus per bead needs the chain engine (--engine chain)", len(pairs),
         )
         positions = np.asarray(positions, float)
         radii = np.asarray(radii, float)

@@ -63,3 +63,43 @@ def peak_force_profile(x, profiles: dict, ax=None, ylabel="peak total force F_m 
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
     return ax
+
+
+def decay_profiles(x, profiles: dict, fits: dict | None = None, ax=None, loglog=False,
+                   ylabel="F_m / F0"):
+    """Normalised peak profiles against distance x [m] from the interface (log y; log x if ``loglog``).
+
+    ``profiles``: label -> (N,) array; ``fits``: label -> DecayFit (regime I dashed, II dotted).
+    """
+    ax = _axes(ax)
+    x = np.asarray(x)
+    pos = x > 0
+    for label, prof in profiles.items():
+        (line,) = ax.plot(x[pos], np.asarray(prof)[pos], lw=1, label=label)
+        fit = (fits or {}).get(label)
+        if fit is not None:
+            xi = np.linspace(max(fit.x_start, 1e-3), fit.x_break, 50)
+            ax.plot(xi, fit.curve_I(xi), "--", color=line.get_color(), lw=1)
+            if fit.regime2:
+                xj = np.linspace(fit.x_break, fit.x_end, 50)
+                ax.plot(xj, fit.curve_II(xj), ":", color=line.get_color(), lw=1.5)
+    ax.set_yscale("log")
+    if loglog:
+        ax.set_xscale("log")
+    ax.set_xlabel("distance from the interface x [m]")
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7, ncol=2)
+    return ax
+
+
+def series(xs: dict, ys: dict, ax=None, xlabel="", ylabel="", style="o-", logy=False):
+    """Several labelled (x, y) series; ``xs`` and ``ys`` keyed alike."""
+    ax = _axes(ax)
+    for label in ys:
+        ax.plot(xs[label], ys[label], style, ms=4, lw=1, label=label)
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    return ax

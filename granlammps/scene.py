@@ -19,6 +19,14 @@ from .errors import ScenarioError, require
 from .materials import STEEL, Material, material
 from .observables import Observables
 from .particles import Particles
+from .timestep import check_dt, suggest_dt  # noqa: F401  (suggest_dt: kept importable from here)
+
+
+def _check(values: np.ndarray, ok: np.ndarray, name: str, allowed: str) -> None:
+    """Raise naming ``name`` and the first offending value unless ``ok`` holds everywhere."""
+    if not np.all(ok):
+        bad = int(np.flatnonzero(~np.asarray(ok))[0])
+        raise ScenarioError(f"{name}: must be {allowed} (got {float(values[bad])!r} at index {bad})")
 
 
 def _per_bead(value, n: int, name: str) -> np.ndarray:
@@ -62,11 +70,11 @@ class ChainScene:
 
     def validate(self) -> None:
         """Refuse non-physical values, naming the field and the allowed range."""
-        require(np.all(self.radii > 0), "chain.radius_m", "> 0 m", self.radii.min())
-        require(np.all(self.masses > 0), "chain.mass_kg (or density)", "> 0", self.masses.min())
-        require(np.all(self.E > 0), "chain.E_Pa", "> 0 Pa", self.E.min())
-        require(np.all((self.nu > -1) & (self.nu < 0.5)), "chain.nu", "in (-1, 0.5)", float(self.nu[np.argmax(np.abs(self.nu - 0.0))]))
-        require(np.all(self.gaps >= 0), "chain.gaps_m", ">= 0 m (beads may not overlap)", self.gaps.min())
+        _check(self.radii, self.radii > 0, "chain.radius_m", "> 0 m")
+        _check(self.masses, self.masses > 0, "chain.mass_kg (or chain.density_kg_per_m3)", "> 0")
+        _check(self.E, self.E > 0, "chain.E_Pa", "> 0 Pa")
+        _check(self.nu, (self.nu > -1) & (self.nu < 0.5), "chain.nu", "in (-1, 0.5)")
+        _check(self.gaps, self.gaps >= 0, "chain.gaps_m", ">= 0 m (beads may not overlap)")
         require(self.precompression >= 0, "chain.precompression_m", ">= 0 m", self.precompression)
         require(np.isfinite(self.impact_velocity), "chain.impact_velocity_m_per_s", "a finite number", self.impact_velocity)
         require(self.dt > 0, "time.dt_s", "> 0 s", self.dt)
@@ -98,10 +106,18 @@ class ChainScene:
         return scene.with_duration(duration, dt)
 
     def with_duration(self, duration: float, dt: float | None = None) -> "ChainScene":
-        """A copy that runs for ``duration`` [s] with step ``dt`` [s] (default: from physics)."""
+        """A copy that runs for ``duration`` [s] with step ``dt`` [s].
+
+        dt defaults to :func:`granlammps.timestep.suggest_dt`; a given dt above
+        the stability limit is refused, one above the accuracy fraction warns
+        (:func:`granlammps.timestep.check_dt`).
+        """
         require(duration > 0, "time.duration_s", "> 0 s", duration)
-        dt = suggest_dt(self) if dt is None else dt
-        require(dt > 0, "time.dt_s", "> 0 s", dt)
+        if dt is None:
+            dt = suggest_dt(self)
+        else:
+            require(dt > 0, "time.dt_s", "> 0 s", dt)
+            check_dt(self, dt)
         return replace(self, dt=dt, steps=max(1, int(round(duration / dt))))
 
     @classmethod
@@ -169,18 +185,6 @@ class ChainScene:
             positions=pos, radii=self.radii, densities=self.densities, E=self.E, nu=self.nu,
             velocities=vel, periodic=(False, False, False), dimension=3, axis=0,
         )
-
-
-def suggest_dt(scene: ChainScene, fraction: float = 0.01) -> float:
-    """Time step [s]: ``fraction`` of the shortest Hertz contact duration in the scene.
-
-    The shortest duration is that of the stiffest, lightest contact at the
-    highest approach speed the impact can produce (the impact speed itself).
-    """
-    v = max(abs(scene.impact_velocity), 1e-6)
-    k = scene.contact_stiffness
-    m_eff = contact.effective_mass(scene.masses[:-1], scene.masses[1:])
-    return float(fraction * np.min(contact.contact_duration(k, m_eff, v)))
 
 
 _CHAIN_KEYS = {

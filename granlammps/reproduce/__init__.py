@@ -21,7 +21,7 @@ from .catalog import ENTRIES
 DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
 _REGISTRY: dict[str, Callable] = {}
 #: Modules that register experiments (imported on first use).
-_MODULES = ("crosscheck",)
+_MODULES = ("crosscheck", "chain_decay", "chain_dynamics")
 MODES = ("quick", "full")
 
 
@@ -120,3 +120,18 @@ def _atomic_text(path: Path, text: str) -> None:
     with os.fdopen(fd, "w") as fh:
         fh.write(text)
     os.replace(tmp, path)
+
+
+def readme_block() -> str:
+    """The catalog as it appears in README.md (between the catalog markers)."""
+    return "<!-- catalog:start -->\n```\n" + listing() + "\n```\n<!-- catalog:end -->"
+
+
+def sync_readme(path: str | Path) -> bool:
+    """Rewrite the catalog block of README.md at ``path``; True if it changed."""
+    path = Path(path)
+    text = path.read_text()
+    start, end = text.index("<!-- catalog:start -->"), text.index("<!-- catalog:end -->") + len("<!-- catalog:end -->")
+    new = text[:start] + readme_block() + text[end:]
+    path.write_text(new)
+    return new != text

@@ -42,7 +42,7 @@ def crosscheck_chain(ctx: Context) -> Report:
     n, duration, dt = SIZES[ctx.mode]
     scene = ordered_chain_scene(n, duration, dt)
     chain = run(scene, "chain")
-    lmp = run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps" if ctx.rank == 0 else None)
+    lmp = run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps")
     v_c, v_l = chain["velocity"][0], lmp["velocity"][0]
     w = solitary.Window.default(n)
     x = scene.positions

@@ -1,0 +1,200 @@
+"""The work-precision problem and the three engines, each as fast as it can be run.
+
+Problem: a chain of N steel beads (R = 5 mm) struck at 1 m/s, ordered or with
+uniform random mass (eps = 0.5).  Every engine records the same thing at the
+same times t_j = j * SAMPLE_S: the total compressive force (2.3) at a few
+probe beads and the total energy.  The quantities compared are functionals of
+those samples (peak = vertex of the parabola through the three samples around
+the largest one, arrival = the vertex time at the far probe bead), so the
+sampling and interpolation are identical for every engine and cancel in the
+errors, which are then integration errors only.  The separate error of
+sampling a running peak every k steps is measured by sampling_error().
+
+* chain: granlammps.chain.rk4 (compiled kernel), histories every SAMPLE_S.
+* lammps: the package's deck (granlammps.lammps_io.render_deck) plus, in
+  place of the Python runner's stops, in-engine reductions stored by
+  ``fix vector``: prefix sums of f_x give the contact forces
+  (F_{b,b+1} = -sum_{j<=b} f_x,j), ``compute ke`` the kinetic energy and
+  the pair virial W = sum dist*F with sum F the potential energy
+  V = (2/5) sum F (2R - dist) (uniform radius).  LAMMPS runs uninterrupted.
+* dop853: scipy.integrate.solve_ivp(method="DOP853") on the same equations
+  with the compiled force, dense output at the sample times.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from granlammps.chain import ChainSystem, rk4
+from granlammps.chain_jit import _accel
+from granlammps.materials import STEEL
+from granlammps.observables import Observables
+from granlammps.randomness import random_factors, realization_rngs
+from granlammps.scene import ChainScene
+
+RADIUS = 5e-3
+SAMPLE_S = 4e-6
+
+
+def problem(n: int, eps: float, seed: int = 2014):
+    """(ChainScene, duration [s], probe beads, far bead) for the ordered (eps=0) or random-mass chain."""
+    scene = ChainScene.uniform(n, radius=RADIUS, mat=STEEL, impact_velocity=1.0, duration=1e-3, dt=1e-7,
+                               name=f"wp-eps{eps:g}")
+    if eps > 0:
+        scene.masses = scene.masses * random_factors(realization_rngs(seed, 1)[0], n, eps)
+    # leading pulse at ~520 m/s (ordered), slower as it decays (eps = 0.5: ~21 ms for 1000 beads)
+    duration = (15.6e-3 if eps == 0 else 22.4e-3) * n / 1000
+    probes = [n // 4, n // 2, 3 * n // 4]
+    far = n - 10
+    return scene, duration, probes, far
+
+
+def _contacts(probes, far):
+    beads = list(probes) + [far]
+    return beads, sorted({c for b in beads for c in (b - 1, b)})
+
+
+def totals_from_contacts(cf, contacts, beads):
+    """Total compressive force (2.3) per bead from contact-force samples (n_samples, n_contacts)."""
+    col = {c: j for j, c in enumerate(contacts)}
+    return np.stack([cf[:, col[b - 1]] + cf[:, col[b]] for b in beads], axis=1)
+
+
+def leading_peak(t, y, level=0.5):
+    """(value, time) of the leading pulse in samples y(t): the first local maximum reaching ``level`` x max(y),
+    refined by the parabola through it and its two neighbours."""
+    top = level * np.max(y)
+    i = int(np.argmax(y >= top))
+    while i + 1 < len(y) and y[i + 1] >= y[i]:
+        i += 1
+    i = int(np.clip(i, 1, len(y) - 2))
+    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+    den = y0 - 2 * y1 + y2
+    off = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+    return y1 - 0.25 * (y0 - y2) * off, t[i] + off * (t[1] - t[0])
+
+
+def functionals(t, totals, energy):
+    """Leading-pulse peak force at the probes, its arrival time at the far bead, max relative energy drift.
+
+    The leading pulse, not the global maximum over time: in a random chain the
+    largest force at a bead can switch between the pulse and the scatter
+    behind it, which is not a smooth functional of the trajectory.
+    """
+    peaks, times = zip(*(leading_peak(t, totals[:, j]) for j in range(totals.shape[1])))
+    drift = float(np.max(np.abs(energy - energy[0])) / energy[0])
+    return np.array(peaks[:-1]), float(times[-1]), drift
+
+
+def run_chain(scene, duration, probes, far, dt, kernel="numba"):
+    every = int(round(SAMPLE_S / dt))
+    assert abs(every * dt - SAMPLE_S) < 1e-9 * SAMPLE_S, (dt, SAMPLE_S)
+    beads, contacts = _contacts(probes, far)
+    obs = Observables(every=every, contact_forces=tuple(contacts), energy=True)
+    steps = int(round(duration / dt))
+    system = scene.to_system()
+    rk4(system, dt, 2 * every, obs, kernel=kernel)  # compile / warm up
+    t0 = time.perf_counter()
+    out = rk4(system, dt, steps, obs, kernel=kernel)
+    wall = time.perf_counter() - t0
+    tot = totals_from_contacts(out["contact_force"][0], contacts, beads)
+    return wall, functionals(out["time"], tot, out["ke"][0] + out["pe"][0]), steps
+
+
+def run_lammps(scene, duration, probes, far, dt, workdir):
+    from granlammps.lammps_io import render_deck, write_inputs
+    from granlammps.runner import load_lammps
+
+    MPI, lammps_mod = load_lammps()
+    import contextlib
+
+    every = int(round(SAMPLE_S / dt))
+    steps = int(round(duration / dt))
+    p = scene.to_particles()
+    deck = render_deck(p, Observables(), dt, steps, "wp", "work-precision")
+    beads, contacts = _contacts(probes, far)
+    lines = []
+    for c in contacts:  # F_{c,c+1} = -sum_{j<=c} f_x,j ; bead index j has atom id j+1
+        lines += [f"group           left{c} id <= {c + 1}", f"compute         s{c} left{c} reduce sum fx"]
+    lines += [
+        "compute         ke_total all ke",
+        "compute         pl all pair/local force cutoff radius",
+        "compute         sumf all reduce sum c_pl inputs local",
+        "compute         pvir all pressure NULL virial",
+        "variable        W equal c_pvir*3*vol",
+        "variable        K equal c_ke_total",
+        "variable        SF equal c_sumf",
+    ]
+    lines += [f"variable        S{c} equal c_s{c}" for c in contacts]  # all equal-style: fix vector wants one kind
+    lines += ["fix             fv all vector " + f"{every} " + " ".join(f"v_S{c}" for c in contacts) + " v_K v_SF v_W"]
+    workdir.mkdir(parents=True, exist_ok=True)
+    write_inputs(p, deck, workdir, "work-precision")
+    with contextlib.chdir(workdir):
+        lmp = lammps_mod.lammps(comm=MPI.COMM_SELF, cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+        try:
+            lmp.commands_string(deck.setup + "\n".join(lines) + "\n")
+            t0 = time.perf_counter()  # includes the setup of the run (~ms), as in any LAMMPS run
+            lmp.command(f"run {steps} post no")
+            wall = time.perf_counter() - t0
+            from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY
+
+            nrow = steps // every + 1  # fix vector stores at steps 0, every, 2 every, ...
+            ncol = len(contacts) + 3
+            data = np.array([[lmp.extract_fix("fv", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, r, c) for c in range(ncol)]
+                             for r in range(nrow)])
+        finally:
+            lmp.close()
+    cf = -data[:, : len(contacts)]
+    ke, sumf, W = data[:, -3], data[:, -2], data[:, -1]
+    pe = 0.4 * (2 * RADIUS * sumf - W)
+    t = np.arange(nrow) * every * dt
+    tot = totals_from_contacts(cf, contacts, beads)
+    return wall, functionals(t, tot, ke + pe), steps
+
+
+def run_dop853(scene, duration, probes, far, rtol):
+    from scipy.integrate import solve_ivp
+
+    s = scene.to_system()
+    n = scene.n
+    m, k, d0 = s.masses[0], s.k[0], s.delta0[0]
+    inv_m = 1.0 / m
+    f = np.empty(n - 1)
+    dummy = np.zeros(1)
+    acc = np.empty(n)
+
+    def rhs(_t, y):
+        _accel(y[:n], k, d0, False, dummy, dummy, 0.0, inv_m, f, dummy, acc)
+        return np.concatenate([y[n:], acc])
+
+    y0 = np.concatenate([np.zeros(n), s.v0[0]])
+    t_eval = np.arange(0.0, duration * (1 + 1e-12), SAMPLE_S)
+    rhs(0.0, y0)
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", rtol=rtol, atol=rtol * 1e-6, t_eval=t_eval)
+    wall = time.perf_counter() - t0
+    assert sol.success, sol.message
+    u, v = sol.y[:n].T, sol.y[n:].T
+    d = np.maximum(u[:, :-1] - u[:, 1:] + d0, 0.0)
+    fc = k * d**1.5
+    ke = 0.5 * np.sum(m * v * v, axis=1)
+    pe = 0.4 * np.sum(fc * d, axis=1)
+    beads, contacts = _contacts(probes, far)
+    tot = totals_from_contacts(fc[:, contacts], contacts, beads)
+    return wall, functionals(sol.t, tot, ke + pe), int(sol.nfev)
+
+
+def sampling_error(scene, duration, probes, dt, ks):
+    """Relative error of the running peak force at the probes, sampled every k steps, against k = 1."""
+    system = scene.to_system()
+    steps = int(round(duration / dt))
+    ref = None
+    out = {}
+    for k in ks:
+        r = rk4(system, dt, steps, Observables(every=10**9, peak_every=k, peak_force=True))
+        pf = r["peak_force"][0][probes]
+        if ref is None:
+            ref = pf
+        out[k] = float(np.max(np.abs(pf - ref) / ref))
+    return out

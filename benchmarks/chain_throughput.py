@@ -1,0 +1,82 @@
+"""Chain-solver throughput: bead-steps per second (RK4 steps, four force evaluations each), one core.
+
+    python benchmarks/chain_throughput.py [--quick] [--out benchmarks/out]
+
+Cases: one chain of 1000 beads, one of 20000, a batch of 256 chains of 520
+beads; steel beads struck at 1 m/s, the running peak force per bead recorded
+every step (what the chapter-2 reproductions ask for).  Each case runs the
+compiled kernel (granlammps.chain_jit) and the pure-NumPy reference in the
+same process; the figure is the best of a few repeats (the machine may be
+shared), after a warm-up that compiles the kernel.
+
+Writes out/chain_throughput.json: bead_steps_per_s[case] for the compiled
+path (the one ``rk4`` uses), and the NumPy reference and the ratio beside it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core (NumPy's BLAS is not used, but be explicit)
+
+import numpy as np  # noqa: E402
+
+from granlammps.chain import ChainSystem, rk4  # noqa: E402
+from granlammps.materials import STEEL  # noqa: E402
+from granlammps.observables import Observables  # noqa: E402
+from granlammps.scene import ChainScene  # noqa: E402
+
+GOAL = 5e7
+CASES = {"1x1000": (1, 1000), "1x20000": (1, 20000), "256x520": (256, 520)}
+WORK = {"quick": 4e8, "full": 2e9}  # bead-steps per timed run of the compiled path
+
+
+def batch(n_chains: int, n_beads: int) -> tuple[ChainSystem, float]:
+    scene = ChainScene.uniform(n_beads, radius=5e-3, mat=STEEL, impact_velocity=1.0, duration=1e-3)
+    s = scene.to_system()
+    rep = lambda a: np.repeat(a, n_chains, axis=0)  # noqa: E731
+    return ChainSystem(masses=rep(s.masses), k=rep(s.k), delta0=rep(s.delta0), v0=rep(s.v0)), scene.dt
+
+
+def measure(system, dt, steps, kernel, repeats):
+    obs = Observables(every=10**9, peak_force=True)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        rk4(system, dt, steps, obs, kernel=kernel)
+        best = min(best, time.perf_counter() - t0)
+    B, N = system.shape
+    return B * N * steps / best
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "out")
+    args = ap.parse_args(argv)
+    mode = "quick" if args.quick else "full"
+    args.out.mkdir(parents=True, exist_ok=True)
+    warm, dt = batch(1, 10)
+    rk4(warm, dt, 10, Observables(peak_force=True), kernel="numba")
+    result = {"mode": mode, "goal_bead_steps_per_s": GOAL, "bead_steps_per_s": {}, "numpy_bead_steps_per_s": {},
+              "speedup_over_numpy": {}, "steps": {}}
+    for name, (B, N) in CASES.items():
+        system, dt = batch(B, N)
+        steps = max(10, int(WORK[mode] / (B * N)))
+        fast = measure(system, dt, steps, "numba", 3)
+        ref = measure(system, dt, max(10, steps // 20), "numpy", 2)
+        result["bead_steps_per_s"][name] = fast
+        result["numpy_bead_steps_per_s"][name] = ref
+        result["speedup_over_numpy"][name] = fast / ref
+        result["steps"][name] = steps
+        print(f"{name:>8}: compiled {fast:.3g} bead-steps/s, NumPy {ref:.3g}, ratio {fast / ref:.1f}, "
+              f"goal {'met' if fast >= GOAL else 'NOT met'}", flush=True)
+    (args.out / "chain_throughput.json").write_text(json.dumps(result, indent=1))
+    print(f"wrote {args.out / 'chain_throughput.json'}")
+
+
+if __name__ == "__main__":
+    main()

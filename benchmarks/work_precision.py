@@ -1,0 +1,215 @@
+"""Work-precision benchmark: error against wall time for the chain solver, LAMMPS and DOP853.
+
+    python benchmarks/work_precision.py [--quick] [--out benchmarks/out]
+
+One problem, three engines, one run: a steel chain (R = 5 mm, struck at
+1 m/s, 1000 beads), ordered and with uniform random mass eps = 0.5.  Errors
+are against SciPy's DOP853 at rtol = 1e-12 (checked against rtol = 1e-11):
+peak total force at beads N/4, N/2, 3N/4 (max over the three), arrival time
+of the leading pulse at bead N-10, max relative energy drift.  See
+benchmarks/_engines.py for how each engine is run and measured.
+
+Writes out/work_precision.json and out/work_precision.png.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _engines as E  # noqa: E402
+
+from granlammps import timestep  # noqa: E402
+
+TARGET = 1e-4  # peak-force error at which speeds are compared
+ORDER_KEY = {"peak_force_rel_err": "peak_force", "arrival_rel_err": "arrival", "energy_rel_drift": "energy"}
+LADDERS = {
+    "quick": {"chain_rk4": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7], "lammps_verlet": [8e-7, 4e-7, 2e-7, 1e-7],
+              "dop853": [1e-3, 1e-4, 1e-5, 1e-7, 1e-9], "sampling_k": [1, 2, 4, 8, 16, 32, 64]},
+    "full": {"chain_rk4": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7, 6.25e-8],
+             "lammps_verlet": [8e-7, 4e-7, 2e-7, 1e-7, 5e-8, 2.5e-8],
+             "dop853": [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
+             "sampling_k": [1, 2, 4, 8, 16, 32, 64, 128]},
+}
+REF_RTOL, CHECK_RTOL = 1e-12, 1e-11
+N_BEADS = 1000
+
+
+def errors(funcs, ref):
+    peaks, arrival, drift = funcs
+    rpeaks, rarrival, _ = ref
+    return {
+        "peak_force_rel_err": float(np.max(np.abs(peaks - rpeaks) / rpeaks)),
+        "arrival_rel_err": float(abs(arrival - rarrival) / rarrival),
+        "energy_rel_drift": drift,
+    }
+
+
+def fit_order(x, y, floor):
+    """Slope of log y against log x over the points with y above ``floor``."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = y > floor
+    if ok.sum() < 2:
+        return None
+    return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
+
+
+def wall_at_error(rows, target, key="peak_force_rel_err"):
+    """Wall time [s] at error ``target``, interpolated (log-log) on the measured curve; (wall, extrapolated)."""
+    pts = sorted((r[key], r["wall_s"]) for r in rows if r[key] > 0)
+    e = np.log([p[0] for p in pts])
+    w = np.log([p[1] for p in pts])
+    lt = np.log(target)
+    if e[0] <= lt <= e[-1]:
+        return float(np.exp(np.interp(lt, e, w))), False
+    # outside the measured range: the straight line through the two nearest points
+    i = 0 if lt < e[0] else len(e) - 2
+    slope = (w[i + 1] - w[i]) / (e[i + 1] - e[i])
+    return float(np.exp(w[i] + slope * (lt - e[i]))), True
+
+
+def run_problem(eps, ladder, outdir, log):
+    scene, duration, probes, far = E.problem(N_BEADS, eps)
+    log(f"[eps={eps}] reference DOP853 rtol={REF_RTOL:g} ...")
+    ref_wall, ref, ref_nfev = E.run_dop853(scene, duration, probes, far, REF_RTOL)
+    _, check, _ = E.run_dop853(scene, duration, probes, far, CHECK_RTOL)
+    ref_acc = errors(check, ref)
+    engines = {"chain_rk4": [], "lammps_verlet": [], "dop853": []}
+    for dt in ladder["chain_rk4"]:
+        wall, funcs, steps = E.run_chain(scene, duration, probes, far, dt)
+        engines["chain_rk4"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
+        log(f"  chain RK4  dt={dt:.3g}: {wall:.3f} s  {engines['chain_rk4'][-1]}")
+    for dt in ladder["lammps_verlet"]:
+        wall, funcs, steps = E.run_lammps(scene, duration, probes, far, dt, outdir / "lammps_wp")
+        engines["lammps_verlet"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
+        log(f"  LAMMPS     dt={dt:.3g}: {wall:.3f} s  {engines['lammps_verlet'][-1]}")
+    for rtol in ladder["dop853"]:
+        wall, funcs, nfev = E.run_dop853(scene, duration, probes, far, rtol)
+        engines["dop853"].append({"dt": None, "rtol": rtol, "wall_s": wall, "nfev": nfev, **errors(funcs, ref)})
+        log(f"  DOP853   rtol={rtol:.0e}: {wall:.3f} s  {engines['dop853'][-1]}")
+    floor = 30 * max(ref_acc["peak_force_rel_err"], 1e-13)
+    orders = {}
+    for name, rows in engines.items():
+        x = [r["dt"] for r in rows] if name != "dop853" else [1.0 / r["nfev"] for r in rows]
+        orders[name] = {
+            "peak_force": fit_order(x, [r["peak_force_rel_err"] for r in rows], floor),
+            "arrival": fit_order(x, [r["arrival_rel_err"] for r in rows], 30 * max(ref_acc["arrival_rel_err"], 1e-14)),
+            "energy": fit_order(x, [r["energy_rel_drift"] for r in rows], 1e-13),
+            "in": "dt" if name != "dop853" else "1/nfev (work)",
+        }
+    walls = {name: wall_at_error(rows, TARGET) for name, rows in engines.items()}
+    speed = {
+        "target_peak_force_rel_err": TARGET,
+        "wall_s_at_target": {k: w for k, (w, _) in walls.items()},
+        "extrapolated": {k: x for k, (_, x) in walls.items()},
+        "lammps_verlet": walls["lammps_verlet"][0] / walls["chain_rk4"][0],
+        "dop853": walls["dop853"][0] / walls["chain_rk4"][0],
+    }
+    dt_s = timestep.suggest_dt(scene)
+    at_default = {}
+    for name in ("chain_rk4", "lammps_verlet"):
+        rows = sorted(engines[name], key=lambda r: r["dt"])
+        at_default[name] = {
+            key: float(np.exp(np.interp(np.log(dt_s), np.log([r["dt"] for r in rows]), np.log([max(r[key], 1e-16) for r in rows]))))
+            for key in ("peak_force_rel_err", "arrival_rel_err", "energy_rel_drift")
+        }
+    return {
+        "eps": eps, "n_beads": N_BEADS, "duration_s": duration, "probe_beads": probes, "far_bead": far,
+        "engines": engines, "orders": orders, "speedup_at_equal_error": speed,
+        "reference": {"method": "DOP853", "rtol": REF_RTOL, "wall_s": ref_wall, "nfev": ref_nfev,
+                      "peak_force_N": ref[0].tolist(), "arrival_s": ref[1], "energy_rel_drift": ref[2],
+                      "accuracy_vs_rtol_1e-11": ref_acc},
+        "suggested_dt": {"fraction": timestep.SAFETY_FRACTION, "dt_s": dt_s,
+                         "contact_time_s": timestep.contact_time(scene), "stability_limit_s": timestep.stability_limit(scene),
+                         "errors_at_suggested_dt": at_default},
+    }
+
+
+def plot(result, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [("peak_force_rel_err", "peak force (3 beads)"), ("arrival_rel_err", "arrival time, far end"),
+            ("energy_rel_drift", "max energy drift")]
+    probs = [("ordered", result["ordered"]), ("random eps=0.5", result["random_eps0.5"])]
+    fig, axes = plt.subplots(3, 3, figsize=(13, 11))
+    styles = {"chain_rk4": ("C0", "o", "chain RK4"), "lammps_verlet": ("C1", "s", "LAMMPS Verlet"),
+              "dop853": ("C2", "^", "SciPy DOP853")}
+    for row, (title, res) in enumerate(probs):
+        for col, (key, label) in enumerate(keys):
+            ax = axes[row, col]
+            for name, rows in res["engines"].items():
+                c, mk, lab = styles[name]
+                order = res["orders"][name][ORDER_KEY[key]]
+                o = f" (order {order:.2f} in {'dt' if name != 'dop853' else '1/nfev'})" if order is not None else ""
+                ax.loglog([r["wall_s"] for r in rows], [max(r[key], 1e-16) for r in rows], marker=mk, color=c, label=lab + o)
+            if key == "peak_force_rel_err":
+                ax.axhline(TARGET, color="0.6", ls=":", lw=1)
+            ax.set_title(f"{title}: {label}")
+            ax.set_xlabel("wall time [s]")
+            ax.set_ylabel("relative error")
+            ax.legend(fontsize=7)
+    ax = axes[2, 0]
+    s = result["sampling_error"]
+    ax.loglog(np.array(s["k"][1:]) * s["dt"], s["peak_force_rel_err"][1:], "o-", label="running peak every k steps")
+    x = np.array(s["k"][1:]) * s["dt"]
+    ax.loglog(x, s["peak_force_rel_err"][-1] * (x / x[-1]) ** 2, "k:", label="slope 2")
+    ax.set_xlabel("sampling interval k dt [s]")
+    ax.set_ylabel("peak-force error vs k = 1")
+    ax.set_title(f"sampling error (chain RK4, dt = {s['dt']:.3g} s)")
+    ax.legend(fontsize=7)
+    ax = axes[2, 1]
+    for name in ("chain_rk4", "lammps_verlet"):
+        rows = result["ordered"]["engines"][name]
+        c, mk, lab = styles[name]
+        ax.loglog([r["dt"] for r in rows], [r["peak_force_rel_err"] for r in rows], marker=mk, color=c, label=lab)
+    sd = result["ordered"]["suggested_dt"]
+    ax.axvline(sd["dt_s"], color="k", ls="--", lw=1, label=f"suggest_dt ({sd['fraction']:g} t_c)")
+    ax.axvline(sd["stability_limit_s"], color="r", ls="--", lw=1, label="stability limit")
+    ax.set_xlabel("dt [s]")
+    ax.set_ylabel("peak-force error")
+    ax.set_title("ordered chain: error against dt")
+    ax.legend(fontsize=7)
+    axes[2, 2].axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="shorter dt / tolerance ladders (a minute or two)")
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "out")
+    args = ap.parse_args(argv)
+    mode = "quick" if args.quick else "full"
+    ladder = LADDERS[mode]
+    args.out.mkdir(parents=True, exist_ok=True)
+    log = lambda msg: print(msg, flush=True)  # noqa: E731
+    result = {"mode": mode}
+    result["ordered"] = run_problem(0.0, ladder, args.out, log)
+    result["random_eps0.5"] = run_problem(0.5, ladder, args.out, log)
+    # the contract: per engine the list of measurements and the speedups, on the ordered chain
+    result["engines"] = result["ordered"]["engines"]
+    result["speedup_at_equal_error"] = result["ordered"]["speedup_at_equal_error"]
+    scene, duration, probes, _ = E.problem(N_BEADS, 0.0)
+    dt_s = 1.25e-7
+    samp = E.sampling_error(scene, duration, probes, dt_s, ladder["sampling_k"])
+    result["sampling_error"] = {"dt": dt_s, "k": list(samp), "peak_force_rel_err": list(samp.values()),
+                                "against": "running peak sampled every step (k = 1) at the same dt"}
+    log(f"sampling error at dt={dt_s:g}: {samp}")
+    (args.out / "work_precision.json").write_text(json.dumps(result, indent=1))
+    plot(result, args.out / "work_precision.png")
+    sp = result["speedup_at_equal_error"]
+    log(f"speedup at peak-force error {TARGET:g} (ordered): LAMMPS/chain = {sp['lammps_verlet']:.2f}, "
+        f"DOP853/chain = {sp['dop853']:.2f}; orders: " + json.dumps(result["ordered"]["orders"]))
+    log(f"wrote {args.out / 'work_precision.json'} and work_precision.png")
+
+
+if __name__ == "__main__":
+    main()

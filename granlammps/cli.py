@@ -1,0 +1,111 @@
+"""Command line: ``granlammps demo | run | reproduce``.  A thin layer over the library.
+
+User errors (:class:`~granlammps.errors.ScenarioError`) are printed on one
+line and exit with status 2.  Under ``mpirun`` every rank runs; only rank 0
+prints and writes.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import ScenarioError
+
+
+def _rank() -> int:
+    """This process' MPI rank (0 when not under mpirun)."""
+    import os
+
+    for var in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK"):
+        if var in os.environ:
+            return int(os.environ[var])
+    return 0
+
+
+def _comm():
+    from .runner import load_lammps
+
+    MPI, _ = load_lammps()
+    return MPI.COMM_WORLD
+
+
+def _say(*args) -> None:
+    if _rank() == 0:
+        print(*args, flush=True)
+
+
+def cmd_demo(args) -> int:
+    from .demo import demo
+
+    paths = demo(Path(args.out), comm=_comm())
+    _say(f"figure: {paths['figure']}")
+    _say(f"data:   {paths['data']}  (reopen with granlammps.results.load_results)")
+    _say(f"LAMMPS deck: {paths['deck']}  (rerun with: lmp -in {paths['deck'].name}, from its folder)")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .engines import run
+    from .scene import ChainScene
+
+    scene = ChainScene.from_toml(args.scene)
+    out = Path(args.out)
+    workdir = out / f"{scene.name}-lammps" if args.engine == "lammps" else None
+    comm = _comm() if args.engine == "lammps" else None
+    result = run(scene, args.engine, workdir=workdir, comm=comm, progress=None)
+    if _rank() == 0:
+        path = result.save(out / f"{scene.name}.{args.engine}.h5")
+        prov = result.provenance
+        print(f"{scene.name}: {scene.n} beads, {scene.steps} steps of {scene.dt:.3g} s on {args.engine} "
+              f"({prov['ranks']} rank(s)), {prov['wall_s']:.2f} s wall")
+        print(f"result: {path}")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import listing, run_experiment
+
+    if args.list or args.id is None:
+        _say(listing())
+        return 0
+    folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed, comm=_comm())
+    _say(f"{args.id}: wrote {folder / 'result.json'}, {folder / 'data.h5'} and figures in {folder}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="granlammps", description="Stress waves in granular crystals (Hertz contacts), SI units.")
+    sub = p.add_subparsers(dest="command", required=True)
+    d = sub.add_parser("demo", help="ordered steel chain on both engines, with a figure (under a minute)")
+    d.add_argument("--out", default="granlammps-demo", help="output folder (default: ./granlammps-demo)")
+    d.set_defaults(func=cmd_demo)
+    r = sub.add_parser("run", help="run one scene file (TOML, see inputs/)")
+    r.add_argument("scene", help="scene file, e.g. inputs/ordered-chain.quick.toml")
+    r.add_argument("--engine", choices=("lammps", "chain"), default="chain")
+    r.add_argument("--out", default="results", help="output folder (default: ./results)")
+    r.set_defaults(func=cmd_run)
+    x = sub.add_parser("reproduce", help="run an experiment of the catalog (--list shows them)")
+    x.add_argument("id", nargs="?", help="experiment id")
+    x.add_argument("--list", action="store_true", help="list every experiment id and whether it is implemented")
+    mode = x.add_mutually_exclusive_group()
+    mode.add_argument("--quick", action="store_true", help="small sizes (default)")
+    mode.add_argument("--full", action="store_true", help="thesis sizes")
+    x.add_argument("--out", default="results", help="output folder (default: ./results)")
+    x.add_argument("--seed", type=int, default=12345, help="seed of the random realizations")
+    x.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as exc:
+        if _rank() == 0:
+            print(f"granlammps: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

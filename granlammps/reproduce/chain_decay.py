@@ -1,0 +1,270 @@
+"""Chapter-2 reproductions about the peak profiles: solitary wave, decay regimes, scaling."""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import contact
+from ..analysis import solitary
+from ..engines import run_chain_system
+from ..materials import STEEL
+from ..observables import Observables
+from ..plots import decay_profiles, new_figure, series
+from ..scene import ChainScene
+from . import Context, Report, register
+from .chain_study import (RULE_NOTE, SIZES, alpha, chains_for, fit_case, fits_dict, mean_beta, run_cases,
+                          transition_bead, with_velocity)
+
+R0 = 5e-3
+DECAY_F = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform"), (0.8, "uniform"),
+           (0.1, "normal"), (0.3, "normal"), (0.5, "normal"), (0.7, "normal")]
+DECAY_K = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform")]
+
+
+def eps_grid(ctx: Context) -> list[float]:
+    return [0.2, 0.4, 0.6, 0.8] if ctx.quick else [round(0.1 * i, 1) for i in range(1, 10)]
+
+
+def _fits(ctx, cases, prop="mass"):
+    chains = chains_for(ctx, cases, prop=prop)
+    return [fit_case(c, r) for c, r in zip(chains, run_cases(chains))], chains
+
+
+def _results(fits, res_prefix=""):
+    from .chain_study import run_case
+
+    return {f"{res_prefix}{c.chain.prop}-{c.chain.key}": run_case(c.chain) for c in fits}
+
+
+# ------------------------------------------------------------------ solitary
+def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: float = R0):
+    """Ordered steel-like chain of ``n`` beads: Result with contact forces, peaks and energies."""
+    mat = type(STEEL)("bead", E, STEEL.nu, STEEL.rho)
+    w = solitary.Window.default(n)
+    from .chain_study import ordered_speed
+
+    duration = 0.9 * n * 2 * radius / ordered_speed(velocity, radius) * (E / STEEL.E) ** -0.4
+    scene = ChainScene.uniform(n, radius=radius, mat=mat, impact_velocity=velocity, duration=duration)
+    every = max(1, int(round(2e-6 * (E / STEEL.E) ** -0.4 * velocity**-0.2 / scene.dt)))
+    obs = Observables(every=every, contact_forces=tuple(range(w.first, w.last + 1, 5)), peak_force=True, energy=True)
+    res = run_chain_system(scene.to_system(), scene.dt, scene.steps, obs, "ordered-chain")
+    return scene, res, w
+
+
+def solitary_values(scene, res, w) -> dict:
+    x = scene.positions
+    speed = solitary.speed(x, res["peak_force_time"][0], w)
+    f_contact = float(np.mean(res["contact_force"][0].max(axis=0)))
+    F0 = solitary.amplitude(res["peak_force"][0], w)
+    t0, t1 = res["peak_force_time"][0][[w.first, w.last]]
+    ke, pe = solitary.energy_means(res["time"], res["ke"][0], res["pe"][0], t0, t1, scene.impact_energy)
+    j = len(res["contact_index"]) // 2
+    width = solitary.width_beads(res["contact_force"][0][:, j], res["time"], speed, 2 * scene.radii[0])
+    return {"F0_N": F0, "contact_force_N": f_contact, "speed_m_per_s": speed,
+            "A_simulated": speed / f_contact ** (1 / 6), "A_simulated_total": speed / F0 ** (1 / 6),
+            "A_theory": float(contact.nesterenko_A(STEEL.E, STEEL.nu, scene.radii[0], STEEL.rho)),
+            "width_diameters": width, "ke_mean_fraction": ke, "pe_mean_fraction": pe}
+
+
+@register("chain-solitary")
+def chain_solitary(ctx: Context) -> Report:
+    n = 200 if ctx.quick else 1100
+    scene, res, w = solitary_run(n)
+    values = solitary_values(scene, res, w)
+    values["A_rel_diff"] = values["A_simulated"] / values["A_theory"] - 1
+    fig, (a1, a2, a3) = new_figure(3, 1, width=5)
+    a1.plot(scene.positions, res["peak_force"][0], lw=1, label="F_m total (2.3)")
+    a1.axhline(values["contact_force_N"], ls="--", c="k", lw=0.8, label="contact-force amplitude")
+    a1.set_xlabel("bead position x [m]"), a1.set_ylabel("peak force [N]"), a1.legend(fontsize=7)
+    t = res["time"] * 1e3
+    for j in range(0, len(res["contact_index"]), max(1, len(res["contact_index"]) // 5)):
+        a2.plot(t, res["contact_force"][0][:, j], lw=0.8, label=f"contact {res['contact_index'][j]}")
+    a2.set_xlabel("time t [ms]"), a2.set_ylabel("contact force [N]"), a2.legend(fontsize=6)
+    C = scene.impact_energy
+    a3.plot(t, res["ke"][0] / C, label="KE/C"), a3.plot(t, res["pe"][0] / C, label="PE/C")
+    a3.axhline(5 / 9, ls="--", c="k", lw=0.7), a3.axhline(4 / 9, ls=":", c="k", lw=0.7)
+    a3.set_xlabel("time t [ms]"), a3.set_ylabel("energy / impact energy"), a3.legend(fontsize=7)
+    fig.tight_layout()
+    thesis = {"A_theory": values["A_theory"], "A_rel_diff": 0.07, "width_diameters": 5.0,
+              "ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "total_over_contact": 1.4}
+    notes = [f"window beads {w.first}..{w.last}; A_simulated uses the contact-force amplitude (Nesterenko), "
+             "A_simulated_total the total force (2.3); width: duration above 1 % of the contact peak x speed"]
+    return Report(values=values, thesis=thesis, results={"ordered": res}, figures={"solitary": fig}, notes=notes)
+
+
+# ------------------------------------------------------------------ decay
+def _decay_report(ctx, cases, which: str, prop="mass", name="decay"):
+    fits, _ = _fits(ctx, cases, prop)
+    key_fit = (lambda c: c.fit_F) if which == "F" else (lambda c: c.fit_K)
+    prof = (lambda c: c.force) if which == "F" else (lambda c: c.ke)
+    fig, axes = new_figure(2, 1, width=5.5)
+    label = "F_m / F0" if which == "F" else "K_m / K0"
+    for ax, loglog in zip(axes, (False, True)):
+        decay_profiles(fits[0].x, {c.chain.key: prof(c) for c in fits}, {c.chain.key: key_fit(c) for c in fits},
+                       ax=ax, loglog=loglog, ylabel=label)
+    axes[0].set_title(f"regime I (semi-log), random {prop}"), axes[1].set_title("regime II (log-log)")
+    fig.tight_layout()
+    return fits, fig
+
+
+@register("chain-decay-force")
+def chain_decay_force(ctx: Context) -> Report:
+    fits, fig = _decay_report(ctx, DECAY_F, "F")
+    values = {"alpha_F_per_m": {c.chain.key: alpha(c.fit_F) for c in fits},
+              "transition_bead": {c.chain.key: transition_bead(c.fit_F, R0) for c in fits},
+              "beta_F": mean_beta([c.fit_F for c in fits]), "fits": fits_dict(fits)}
+    notes = [RULE_NOTE, "transition_bead: counted from the interface (1 = first random bead), from x0 of (2.4); "
+             "-1 where no regime II is resolved in the chain"]
+    return Report(values=values, thesis={}, results=_results(fits), figures={"decay_force": fig}, notes=notes)
+
+
+@register("chain-decay-ke")
+def chain_decay_ke(ctx: Context) -> Report:
+    fits, fig = _decay_report(ctx, DECAY_K, "K")
+    values = {"alpha_K_per_m": {c.chain.key: alpha(c.fit_K) for c in fits},
+              "beta_K": mean_beta([c.fit_K for c in fits]),
+              "alpha_K_over_alpha_F": {c.chain.key: alpha(c.fit_K) / alpha(c.fit_F) for c in fits},
+              "fits": fits_dict(fits)}
+    return Report(values=values, thesis={"alpha_K_over_alpha_F": 5 / 3, "beta_K_over_beta_F": 5 / 3},
+                  results=_results(fits), figures={"decay_ke": fig}, notes=[RULE_NOTE])
+
+
+def eps_c(eps, alphas, small: float = 0.3, top: int = 3) -> float:
+    """Critical randomness: where the quadratic a eps^2 fitted to eps <= ``small`` reaches the plateau
+    (mean alpha of the ``top`` largest eps)."""
+    e, a = np.asarray(eps), np.asarray(alphas)
+    sel = (e > 0) & (e <= small + 1e-9)
+    if sel.sum() < 1:
+        sel = e == e[e > 0].min()
+    coef = np.sum(a[sel] * e[sel] ** 2) / np.sum(e[sel] ** 4)
+    plateau = float(np.mean(a[np.argsort(e)[-top:]]))
+    return float(np.sqrt(plateau / coef))
+
+
+def _alpha_scan(ctx, prop="mass", dists=("uniform", "normal")):
+    eps = eps_grid(ctx)
+    out = {}
+    for dist in dists:
+        fits, _ = _fits(ctx, [(e, dist) for e in eps], prop)
+        out[dist] = fits
+    return eps, out
+
+
+@register("chain-alpha-vs-eps")
+def chain_alpha_vs_eps(ctx: Context) -> Report:
+    eps, scan = _alpha_scan(ctx)
+    vals = {"eps": [0.0] + eps}
+    for dist in ("uniform", "normal"):
+        vals[f"alpha_F_{dist}"] = [0.0] + [alpha(c.fit_F) for c in scan[dist]]
+        vals[f"alpha_K_{dist}"] = [0.0] + [alpha(c.fit_K) for c in scan[dist]]
+    vals["eps_c"] = eps_c(vals["eps"], vals["alpha_F_uniform"])
+    allfits = scan["uniform"] + scan["normal"]
+    vals["beta_F"] = mean_beta([c.fit_F for c in allfits])
+    vals["beta_K"] = mean_beta([c.fit_K for c in allfits])
+    fig, (a1, a2) = new_figure(2, 1, width=5)
+    e = vals["eps"]
+    series({k: e for k in ("F uniform", "F normal", "K uniform", "K normal")},
+           {"F uniform": vals["alpha_F_uniform"], "F normal": vals["alpha_F_normal"],
+            "K uniform": vals["alpha_K_uniform"], "K normal": vals["alpha_K_normal"]},
+           ax=a1, xlabel="randomness eps", ylabel="decay rate alpha [1/m]")
+    a1.axvline(vals["eps_c"], ls=":", c="k", lw=0.8)
+    ratio = {d: [alpha(c.fit_K) / alpha(c.fit_F) for c in scan[d]] for d in scan}
+    series({d: eps for d in ratio}, ratio, ax=a2, xlabel="randomness eps", ylabel="alpha_K / alpha_F")
+    a2.axhline(5 / 3, ls="--", c="k", lw=0.8)
+    fig.tight_layout()
+    notes = [RULE_NOTE, "eps_c: the quadratic a eps^2 fitted to eps <= 0.3 meets the plateau (mean alpha_F of the "
+             "three largest eps, uniform); beta_F, beta_K: means over cases with an accepted regime II"]
+    return Report(values=vals, thesis={"alpha_K_over_alpha_F": 5 / 3}, results=_results(allfits),
+                  figures={"alpha_vs_eps": fig}, notes=notes)
+
+
+@register("chain-force-vs-eps")
+def chain_force_vs_eps(ctx: Context) -> Report:
+    eps, scan = _alpha_scan(ctx, dists=("uniform",))
+    fits = scan["uniform"]
+    n_random = SIZES[ctx.mode].n_random
+    beads = {b: int(round(b * n_random / 1000)) if ctx.quick else b for b in (150, 550, 950)}
+    vals = {"eps": eps}
+    for b, idx in beads.items():
+        vals[f"bead{b}"] = [float(c.force[c.chain.n_ordered + idx - 1]) for c in fits]
+    vals["bead_index_used"] = beads
+    fig, (ax,) = new_figure(1, 1, width=5.5)
+    series({f"bead {b}": eps for b in beads}, {f"bead {b}": vals[f"bead{b}"] for b in beads}, ax=ax,
+           xlabel="randomness eps (uniform mass)", ylabel="F_m / F0", logy=True)
+    fig.tight_layout()
+    notes = ["beads counted from the interface (1 = first random bead)"]
+    if ctx.quick:
+        notes.append(f"quick: {n_random} random beads, beads 150/550/950 scaled to {list(beads.values())}")
+    return Report(values=vals, results=_results(fits), figures={"force_vs_eps": fig}, notes=notes)
+
+
+@register("chain-velocity-scaling")
+def chain_velocity_scaling(ctx: Context) -> Report:
+    eps = [0.3, 0.9] if ctx.quick else [round(0.1 * i, 1) for i in range(1, 10)]
+    slow = chains_for(ctx, [(e, "uniform") for e in eps])
+    fast = [with_velocity(c, 10.0) for c in slow]
+    r1, r10 = run_cases(slow), run_cases(fast)
+    ratios, per_bead = {}, {}
+    for c, a, b in zip(slow, r1, r10):
+        sl = slice(c.n_ordered, c.n)
+        ratio = np.mean(b["peak_force"][:, sl], axis=0) / np.mean(a["peak_force"][:, sl], axis=0)
+        per_bead[c.key] = ratio
+        ratios[f"{c.eps:g}"] = float(np.mean(ratio))
+    vals = {"ratio_per_eps": ratios, "ratio_mean": float(np.mean(list(ratios.values()))),
+            "ratio_theory": 10 ** 1.2,
+            "ratio_max_rel_dev_per_bead": float(max(np.max(np.abs(r / 10**1.2 - 1)) for r in per_bead.values()))}
+    fig, (ax,) = new_figure(1, 1, width=5.5)
+    x = slow[0].mean_positions()[slow[0].n_ordered:]
+    for k in ("0.3U", "0.9U"):
+        if k in per_bead:
+            ax.plot(x, per_bead[k], lw=1, label=f"eps = {k[:-1]}")
+    ax.axhline(10**1.2, ls="--", c="k", label="10^(6/5)")
+    ax.set_xlabel("distance from the interface x [m]"), ax.set_ylabel("F_m(10 m/s) / F_m(1 m/s)")
+    ax.legend(fontsize=8), fig.tight_layout()
+    notes = ["Hertz chains without precompression are scale invariant (u -> a u, t -> a^(-1/4) t): the ratio is "
+             "exact; the run length and dt (from the contact duration) scale with V0^(-1/5), so it holds to "
+             "round-off in the simulation"]
+    return Report(values=vals, thesis={"ratio_theory": 10**1.2}, figures={"velocity_scaling": fig}, notes=notes,
+                  results={f"{c.key}-V{c.impact_velocity:g}": r for c, r in zip(slow + fast, r1 + r10)})
+
+
+# ------------------------------------------------------------------ other sources of randomness
+def _source_report(ctx, prop: str, fig_name: str):
+    cases = [(e, "uniform") for e in ([0.2, 0.5, 0.8] if ctx.quick else [0.1, 0.3, 0.5, 0.7, 0.8])]
+    fits, fig = _decay_report(ctx, cases, "F", prop=prop)
+    mass, _ = _fits(ctx, cases, "mass")
+    for c, ax in ((c, ax) for c in mass for ax in fig.axes):
+        ax.plot(c.x[c.x > 0], c.force[c.x > 0], lw=0.6, c="gray", alpha=0.6)
+    fig.axes[0].plot([], [], c="gray", lw=0.6, label="random mass (same eps)")
+    fig.axes[0].legend(fontsize=7, ncol=2)
+    values = {"alpha_F_per_m": {c.chain.key: alpha(c.fit_F) for c in fits},
+              "alpha_F_mass_per_m": {c.chain.key: alpha(c.fit_F) for c in mass},
+              "beta_F": mean_beta([c.fit_F for c in fits]),
+              "transition_bead": {c.chain.key: transition_bead(c.fit_F, R0) for c in fits}}
+    return Report(values=values, results=_results(fits), figures={fig_name: fig}, notes=[RULE_NOTE])
+
+
+@register("chain-random-modulus")
+def chain_random_modulus(ctx: Context) -> Report:
+    return _source_report(ctx, "E", "random_modulus")
+
+
+@register("chain-random-radius")
+def chain_random_radius(ctx: Context) -> Report:
+    rep = _source_report(ctx, "radius", "random_radius")
+    rep.notes.append("random radius at constant density: mass and stiffness both random; x of the mean chain")
+    return rep
+
+
+@register("chain-alpha-sources")
+def chain_alpha_sources(ctx: Context) -> Report:
+    eps = eps_grid(ctx)
+    vals, results = {"eps": [0.0] + eps}, {}
+    for prop in ("mass", "E", "radius"):
+        fits, _ = _fits(ctx, [(e, "uniform") for e in eps], prop)
+        vals[f"alpha_F_{prop}"] = [0.0] + [alpha(c.fit_F) for c in fits]
+        results.update(_results(fits))
+    fig, (ax,) = new_figure(1, 1, width=5.5)
+    series({p: vals["eps"] for p in ("mass", "E", "radius")}, {p: vals[f"alpha_F_{p}"] for p in ("mass", "E", "radius")},
+           ax=ax, xlabel="randomness eps (uniform)", ylabel="decay rate alpha_F [1/m]")
+    fig.tight_layout()
+    return Report(values=vals, results=results, figures={"alpha_sources": fig}, notes=[RULE_NOTE])

@@ -1,0 +1,1 @@
+"""Closed forms of SPEC.md (semi-analytics and constants), SI units."""

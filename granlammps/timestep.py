@@ -1,0 +1,114 @@
+"""Time step from physics (SPEC.md §1, §7): contact time, stability limit, checks.
+
+Time scales of a chain (or batch of chains) with impact energy E = sum m v0^2 / 2:
+
+* Highest relative speed of a pair (i, j) the impact can produce: the pair's
+  relative kinetic energy mu v_rel^2 / 2 (mu the reduced mass) cannot exceed
+  E, so v_rel <= sqrt(2 E / mu).  For an ordered chain struck at v0 this is
+  sqrt(2) v0; for a light bead next to a heavy one it grows as mu -> 0.
+* Shortest Hertz contact time t_c: the head-on collision time of the pair
+  with that relative speed (:func:`granlammps.contact.contact_duration`,
+  equal to LIGGGHTS' t_H = 2.87 (mu^2/(R* E*^2 v))^{1/5}), minimised over
+  every contact (nearest and second neighbours).
+* Stability limit: the largest linearised frequency omega_max.  Every
+  contact is at most as compressed as if the whole energy sat in it,
+  (2/5) k delta^{5/2} <= E + (2/5) k delta0^{5/2}; its tangent stiffness
+  there is (3/2) k delta^{1/2}; Gershgorin's bound on M^-1 K gives
+  omega_max^2 = max_i (2/m_i) sum_{contacts c of i} (3/2) k_c delta_c^{1/2}
+  (exact for the band edge of an ordered chain).  Velocity Verlet is stable
+  for omega dt < 2, classical RK4 for omega dt < 2 sqrt(2); scenes run on
+  either engine, so the limit is the Verlet one, 2 / omega_max.
+
+:func:`suggest_dt` is ``SAFETY_FRACTION * t_c``.  The fraction comes from
+benchmarks/work_precision.py (see benchmarks/README.md): at 1 m/s on an
+ordered steel chain it gives a peak-force error below 1e-5 with RK4 and about
+1e-4 with velocity Verlet.  :func:`check_dt` refuses a dt above the stability
+limit and warns above the accuracy fraction.
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from . import contact
+from .errors import ScenarioError
+
+#: dt / t_c of :func:`suggest_dt` and the threshold of the accuracy warning.
+SAFETY_FRACTION = 0.01
+#: omega_max dt below which velocity Verlet (the stricter of the two engines) is stable.
+VERLET_STABILITY = 2.0
+
+
+class TimeStepWarning(UserWarning):
+    """A time step is stable but coarser than the accuracy fraction of the contact time."""
+
+
+def _arrays(obj):
+    """(masses, [(k, delta0, i, j), ...], impact energy) per chain, from a ChainScene or a ChainSystem."""
+    system = obj.to_system() if hasattr(obj, "to_system") else obj
+    m = system.masses
+    pairs = [(system.k, system.delta0, 1)]
+    if system.k2 is not None:
+        pairs.append((system.k2, system.delta0_2, 2))
+    # A chain at rest has no impact time scale: as before, count it as struck at 1 um/s.
+    energy = np.maximum(0.5 * np.sum(m * system.v0**2, axis=1), 0.5 * np.max(m, axis=1) * 1e-12)
+    return m, pairs, energy
+
+
+def contact_time(obj) -> float:
+    """Shortest Hertz contact time [s] in a :class:`~granlammps.scene.ChainScene` or :class:`~granlammps.chain.ChainSystem`."""
+    m, pairs, energy = _arrays(obj)
+    t = np.inf
+    for k, _, gap in pairs:
+        mu = contact.effective_mass(m[:, :-gap], m[:, gap:])
+        v_rel = np.sqrt(2.0 * energy[:, None] / mu)
+        touching = k > 0  # second-neighbour tables may hold zeros (pairs that never touch)
+        if touching.any():
+            t = min(t, float(np.min(contact.contact_duration(k[touching], mu[touching], v_rel[touching]))))
+    return t
+
+
+def max_frequency(obj) -> float:
+    """Bound omega_max [rad/s] on the linearised frequencies (module docstring)."""
+    m, pairs, energy = _arrays(obj)
+    B, N = m.shape
+    load = np.zeros((B, N))
+    for k, d0, gap in pairs:
+        v_d0 = 0.4 * k * np.maximum(d0, 0.0) ** 2.5
+        with np.errstate(divide="ignore", invalid="ignore"):
+            delta = ((energy[:, None] + v_d0) / (0.4 * k)) ** 0.4
+            k_lin = np.where(k > 0, 1.5 * k * np.sqrt(delta), 0.0)
+        load[:, :-gap] += k_lin
+        load[:, gap:] += k_lin
+    return float(np.sqrt(np.max(2.0 * load / m)))
+
+
+def stability_limit(obj) -> float:
+    """Largest stable dt [s] for both engines (velocity Verlet's 2 / omega_max)."""
+    return VERLET_STABILITY / max_frequency(obj)
+
+
+def suggest_dt(obj, fraction: float = SAFETY_FRACTION) -> float:
+    """Time step [s]: ``fraction`` of the shortest contact time, never above the stability limit."""
+    if not 0 < fraction <= 1:
+        raise ScenarioError(f"time.dt_fraction: must be in (0, 1] (got {fraction!r})")
+    return float(min(fraction * contact_time(obj), 0.5 * stability_limit(obj)))
+
+
+def check_dt(obj, dt: float) -> None:
+    """Refuse ``dt`` above the stability limit; warn (:class:`TimeStepWarning`) above the accuracy fraction."""
+    limit = stability_limit(obj)
+    if dt > limit:
+        raise ScenarioError(
+            f"time.dt_s: must be <= {limit:.3g} s, the stability limit 2/omega_max of this scene "
+            f"(got {dt:.3g} s; the suggested dt is {suggest_dt(obj):.3g} s)"
+        )
+    accurate = SAFETY_FRACTION * contact_time(obj)
+    if dt > accurate:
+        warnings.warn(
+            f"time.dt_s = {dt:.3g} s is above {SAFETY_FRACTION:g} x the shortest contact time "
+            f"({accurate:.3g} s): stable, but peak forces and energy are less accurate than the "
+            "default (benchmarks/README.md shows the error against dt)",
+            TimeStepWarning, stacklevel=3,
+        )

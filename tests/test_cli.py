@@ -1,0 +1,92 @@
+"""The command line, the catalog and the README's promises."""
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granlammps.reproduce import DESCRIPTIONS, listing, readme_block
+from granlammps.results import load_results
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = ROOT.parent / "shared" / "SPEC.md"
+
+
+def granlammps(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "granlammps.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+@pytest.mark.skipif(not SPEC.exists(), reason="shared/SPEC.md not beside the clone")
+def test_catalog_lists_every_spec_experiment():
+    ids = set(re.findall(r"^\| ([a-z0-9]+(?:-[a-z0-9]+)+) \|", SPEC.read_text(), flags=re.M))
+    assert ids and ids <= set(DESCRIPTIONS)
+    out = granlammps("reproduce", "--list").stdout
+    for eid in DESCRIPTIONS:
+        assert re.search(rf"^{re.escape(eid)}\s+(implemented|planned)\s", out, flags=re.M), eid
+
+
+def test_readme_catalog_is_in_sync():
+    assert readme_block() in (ROOT / "README.md").read_text(), (
+        "README catalog is stale: run python -c 'from granlammps.reproduce import sync_readme; sync_readme(\"README.md\")'")
+    assert "crosscheck-chain" in listing()
+
+
+def test_readme_quick_start_is_what_ci_runs():
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"## Quick start.*?```bash\n(.*?)\n```.*?```bash\n(.*?)\n```", readme, flags=re.S)[0]
+    demo, tests = blocks
+    assert "granlammps demo" in demo and "python3.11 -m venv" in demo
+    assert tests in (ROOT / ".ci" / "run").read_text()
+
+
+def test_unknown_or_planned_experiment_exits_2(tmp_path):
+    proc = granlammps("reproduce", "no-such-id", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "experiment id" in proc.stderr
+
+
+def test_crosscheck_chain_quick(tmp_path):
+    proc = granlammps("reproduce", "crosscheck-chain", "--quick", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    folder = tmp_path / "crosscheck-chain"
+    doc = json.loads((folder / "result.json").read_text())
+    assert doc["id"] == "crosscheck-chain" and doc["mode"] == "quick"
+    v = doc["values"]
+    assert v["n_beads"] >= 100
+    assert v["max_rel_velocity_diff"] < 1e-3
+    assert v["energy_rel_drift_lammps"] < 1e-6 and v["energy_rel_drift_chain"] < 1e-6
+    # virial theorem for V ~ delta^{5/2}: time means 5/9 and 4/9 of the wave's energy (1 % allows the
+    # few tenths of a percent left behind the wave in the struck beads)
+    assert v["ke_mean_fraction"] == pytest.approx(5 / 9, rel=0.01)
+    assert v["pe_mean_fraction"] == pytest.approx(4 / 9, rel=0.01)
+    # Nesterenko's long-wave V_s = A F^{1/6} within a few percent for the discrete chain
+    assert v["solitary_speed_m_per_s"] == pytest.approx(v["A_theory"] * v["solitary_force_N"] ** (1 / 6), rel=0.05)
+    assert (folder / "data.h5").exists() and list(folder.glob("*.png"))
+    assert doc["provenance"]["lammps"]["lammps_version"] and doc["provenance"]["chain"]["engine"] == "chain"
+
+
+def test_run_scene_file_both_engines(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('name = "s"\n[chain]\nn_beads = 20\nradius_m = 5e-3\nmaterial = "steel"\n'
+                     'impact_velocity_m_per_s = 1.0\n[time]\nduration_s = 2e-4\ndt_s = 5e-8\n'
+                     '[observables]\nevery = 20\nvelocity_beads = [0, 10]\n')
+    for engine in ("chain", "lammps"):
+        proc = granlammps("run", str(scene), "--engine", engine, "--out", str(tmp_path))
+        assert proc.returncode == 0, proc.stderr
+    res = {e: load_results(tmp_path / f"s.{e}.h5")["result"] for e in ("chain", "lammps")}
+    v_c, v_l = res["chain"]["velocity"], res["lammps"]["velocity"]
+    assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 1e-3
+    assert (tmp_path / "s-lammps" / "in.s.lmp").exists()
+
+
+def test_demo(tmp_path):
+    proc = granlammps("demo", "--out", str(tmp_path / "d"))
+    assert proc.returncode == 0, proc.stderr
+    assert "figure:" in proc.stdout and (tmp_path / "d" / "demo.png").exists()
+    res = load_results(tmp_path / "d" / "demo.h5")
+    assert set(res) == {"chain", "lammps"}
+    # the LAMMPS histories come from its dump through MDAnalysis
+    v_c, v_l = res["chain"]["v_history"], res["lammps"]["v_history"]
+    assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 1e-3

@@ -1,0 +1,94 @@
+"""Decay fits, transition (2.4), semi-analytics (2.12-2.15), pulse tracking: closed forms and synthetic data."""
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from granlammps.analysis import decay, energetics, pulses
+from granlammps.errors import ScenarioError
+from granlammps.theory import random_chain as th
+
+
+def _two_regime(x, alpha, beta, F01):
+    """Profile following F01 e^{-alpha x} up to the W_{-1} crossing with a power law through a chosen F02."""
+    F02 = F01 * np.exp(-alpha * 2.0) * 2.0**beta  # crossing at x = 2 m (and a smaller one)
+    return np.maximum(F01 * np.exp(-alpha * x), F02 * x**-beta * (x > 1.0)), F02
+
+
+def test_lambert_w_transition_is_the_larger_crossing():
+    alpha, beta, F01 = 1.0, 0.6, 1.0
+    _, F02 = _two_regime(np.ones(1), alpha, beta, F01)
+    x0 = th.transition_distance(alpha, beta, F01, F02)
+    assert x0 == pytest.approx(2.0, rel=1e-12)
+    small = th.transition_distance(alpha, beta, F01, F02, branch=0)
+    assert small < beta / alpha < x0  # the two roots bracket the maximum of the log difference
+    for root in (x0, small):
+        assert F01 * np.exp(-alpha * root) == pytest.approx(F02 * root**-beta, rel=1e-12)
+    assert np.isnan(th.transition_distance(1.0, 0.5, 1.0, 1e3))  # power law above the exponential everywhere
+    with pytest.raises(ScenarioError, match="alpha_F"):
+        th.transition_distance(-1.0, 0.5, 1.0, 1.0)
+
+
+def test_segmented_fit_recovers_synthetic_regimes():
+    x = (np.arange(800) - 100 + 0.5) * 0.01
+    y, F02 = _two_regime(np.maximum(x, 1e-3), 1.2, 0.7, 1.0)
+    fit = decay.fit_decay(x, y, 100)
+    assert fit.regime2
+    assert fit.alpha == pytest.approx(1.2, rel=1e-3)
+    assert fit.beta == pytest.approx(0.7, rel=1e-3)
+    assert fit.x0 == pytest.approx(2.0, abs=0.02)  # within two bead spacings of the true break
+    assert decay.crossing(fit, 0.5, 7.0) == pytest.approx(fit.x0, rel=1e-9)
+
+
+def test_pure_exponential_has_no_regime_two():
+    x = (np.arange(500) - 50 + 0.5) * 0.01
+    rng = np.random.default_rng(0)
+    y = 0.9 * np.exp(-0.4 * x) * np.exp(0.01 * rng.standard_normal(x.size))
+    fit = decay.fit_decay(x, y, 50)
+    assert not fit.regime2 and np.isnan(fit.beta)
+    assert fit.alpha == pytest.approx(0.4, rel=0.02)
+
+
+def test_semi_analytics_solve_dx_dt_equals_A_F_one_sixth():
+    A, alpha, beta, F01 = 260.0, 1.0, 0.6, 300.0
+    F02 = F01 * np.exp(-alpha * 2.0) * 2.0**beta
+    x0 = th.transition_distance(alpha, beta, F01, F02)
+
+    def rhs(t, x):
+        F = F01 * np.exp(-alpha * x) if x[0] < x0 else F02 * x**-beta
+        return A * F ** (1 / 6)
+
+    t = np.linspace(0, 0.03, 300)
+    sol = solve_ivp(rhs, (0, t[-1]), [0.0], t_eval=t, rtol=1e-11, atol=1e-13, max_step=1e-5)
+    x, F = th.pulse(t, A, alpha, F01, beta, F02)
+    np.testing.assert_allclose(x, sol.y[0], rtol=1e-5, atol=1e-8)
+    np.testing.assert_allclose(F, np.where(x < x0, F01 * np.exp(-alpha * x), F02 * np.maximum(x, 1e-9) ** -beta),
+                               rtol=1e-6)
+    t0 = th.t_transition(A, alpha, F01, x0)
+    assert th.regime1(t0, A, alpha, F01)[0] == pytest.approx(x0, rel=1e-12)
+
+
+def test_pulse_tracking_finds_transition_and_silent_region():
+    N, T = 400, 200
+    time = np.arange(T) * 1e-5
+    beads = np.arange(N)
+    F = np.zeros((T, N))
+    for j in range(T):
+        centre = 20 + 1.5 * j
+        lead = 100.0 * np.exp(-j / 60)
+        F[j] += lead * np.exp(-0.5 * ((beads - centre) / 1.5) ** 2)
+        F[j] += 20.0 * np.exp(-0.5 * ((beads - 0.3 * centre) / 3.0) ** 2) * (j > 10)  # slow scatter behind
+    tr = pulses.track(time, F)
+    j_true = int(np.ceil(60 * np.log(100 / 20)))  # lead amplitude drops below the scatter's 20 N
+    assert abs(tr.transition_index - j_true) <= 1
+    assert tr.lead_bead[50] == int(round(20 + 75))
+    assert tr.silent_beads[50] > 50  # big gap between the pulse at 95 and the scatter near 28
+
+
+def test_virial_sums_closed_form_on_exact_identity():
+    dt, C = 1e-3, 2.0
+    t = np.arange(0, 1.0 + dt / 2, dt)
+    ke = C * (5 / 9 + 0.1 * np.sin(7 * t))
+    pe = C - ke
+    g = np.concatenate([[0], np.cumsum(0.5 * dt * ((2 * ke - 2.5 * pe)[1:] + (2 * ke - 2.5 * pe)[:-1]))])
+    s = energetics.virial_sums(t, ke, pe, g, C, dt)
+    assert s["err_energy"] < 1e-12 and s["err_virial"] < 1e-12

@@ -1,0 +1,118 @@
+"""The LAMMPS engine against the chain solver and closed forms; its input files."""
+import re
+import sys
+
+import numpy as np
+import pytest
+
+from granlammps import contact
+from granlammps.engines import run
+from granlammps.errors import LammpsUnavailableError
+from granlammps.lammps_io import data_file_text, render_deck
+from granlammps.materials import STEEL, material
+from granlammps.observables import Observables
+from granlammps.scene import ChainScene
+
+
+def _rel_diff(a, b):
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+def test_lammps_agrees_with_chain_solver():
+    obs = Observables(every=40, velocity_beads=tuple(range(0, 40, 3)), contact_forces=(10, 20), peak_force=True,
+                      peak_every=40, energy=True)
+    scene = ChainScene.uniform(40, duration=5e-4, dt=2.5e-8, observables=obs)
+    lmp, chain = run(scene, "lammps"), run(scene, "chain")
+    # both engines' errors at dt = t_contact/1200 are ~1e-5 (velocity Verlet, O(dt^2))
+    assert _rel_diff(lmp["velocity"], chain["velocity"]) < 1e-3
+    assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 1e-3
+    assert _rel_diff(lmp["peak_force"], chain["peak_force"]) < 1e-3
+    e = lmp["ke"][0] + lmp["pe"][0]
+    assert e[0] == pytest.approx(scene.impact_energy, rel=1e-12)
+    assert np.max(np.abs(e - e[0])) / e[0] < 1e-6
+
+
+def test_two_materials_mix_like_the_contact_law():
+    """A steel bead strikes a PTFE bead of another radius: both engines and the closed form agree."""
+    ptfe = material("ptfe")
+    radii = np.array([5e-3, 3e-3])
+    rho = np.array([STEEL.rho, ptfe.rho])
+    masses = 4 / 3 * np.pi * radii**3 * rho
+    k = contact.stiffness(STEEL.E, STEEL.nu, radii[0], ptfe.E, ptfe.nu, radii[1])
+    t_c = contact.contact_duration(k, contact.effective_mass(*masses), 1.0)
+    dt = t_c / 2000
+    steps = int(1.5 * t_c / dt)
+    obs = Observables(every=10, velocity_beads=(0, 1), contact_forces=(0,))
+    scene = ChainScene(radii=radii, masses=masses, E=[STEEL.E, ptfe.E], nu=[STEEL.nu, ptfe.nu],
+                       impact_velocity=1.0, dt=dt, steps=steps, observables=obs)
+    lmp, chain = run(scene, "lammps"), run(scene, "chain")
+    assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 1e-4
+    m0, m1 = masses
+    np.testing.assert_allclose(lmp["velocity"][0, -1], [(m0 - m1) / (m0 + m1), 2 * m0 / (m0 + m1)], rtol=1e-5)
+    # the peak force of the collision: F = k delta_max^{3/2}
+    f_max = contact.force(k, contact.max_overlap(k, contact.effective_mass(m0, m1), 1.0))
+    assert lmp["contact_force"].max() == pytest.approx(f_max, rel=1e-4)
+
+
+def test_lammps_energy_error_is_second_order():
+    errs = []
+    for dt in (1e-7, 5e-8):
+        obs = Observables(every=int(round(1e-6 / dt)), energy=True)
+        res = run(ChainScene.uniform(30, duration=3e-4, dt=dt, observables=obs), "lammps")
+        e = res["ke"][0] + res["pe"][0]
+        errs.append(np.max(np.abs(e - e[0])) / e[0])
+    assert errs[0] / errs[1] == pytest.approx(4.0, rel=0.15)  # velocity Verlet: O(dt^2)
+
+
+def test_dump_histories_read_back_with_mdanalysis(tmp_path):
+    obs = Observables(every=20, histories=True)
+    scene = ChainScene.uniform(20, duration=2e-4, dt=5e-8, observables=obs)
+    lmp = run(scene, "lammps", workdir=tmp_path)
+    chain = run(scene, "chain")
+    assert (tmp_path / "traj.dump").exists()
+    assert lmp["v_history"].shape == chain["v_history"].shape
+    # velocities pass through float32 in MDAnalysis (6e-8 relative); Verlet differs by ~1e-5
+    assert _rel_diff(lmp["v_history"], chain["v_history"]) < 1e-3
+    assert _rel_diff(lmp["u_history"], chain["u_history"]) < 1e-3
+
+
+def test_data_file_reproduces_the_scene_exactly():
+    base = ChainScene.uniform(5)
+    radii = base.radii * np.array([1.0, 0.7, 1.3, 0.9, 1.1])
+    scene = ChainScene(radii=radii, masses=base.masses, E=base.E, nu=base.nu, impact_velocity=0.123456789,
+                       dt=1e-7, steps=10)
+    p = scene.to_particles()
+    text = data_file_text(p, "t")
+    atoms = text.split("Atoms # sphere")[1].split("Velocities")[0].split()
+    atoms = np.array(atoms, float).reshape(-1, 7)
+    assert np.array_equal(atoms[:, 2], 2 * radii)                      # %.17g round-trips float64
+    assert np.array_equal(atoms[:, 4], scene.positions)
+    assert np.array_equal(4 / 3 * np.pi * radii**3 * atoms[:, 3], p.masses)
+    vel = np.array(text.split("Velocities")[1].split(), float).reshape(-1, 7)
+    assert vel[0, 1] == 0.123456789 and np.all(vel[1:, 1:] == 0)
+
+
+def test_deck_has_the_contact_model_and_nothing_unrequested():
+    scene = ChainScene.uniform(5, dt=1e-7, duration=1e-6, observables=Observables(velocity_beads=(1,)))
+    deck = render_deck(scene.to_particles(), scene.observables, scene.dt, scene.steps, "x", "x").text
+    assert "units           si" in deck and "atom_style      sphere" in deck and "comm_modify     vel yes" in deck
+    assert re.search(r"pair_coeff\s+1 1 hertz/material 200000000000 0.0 0.29999999999999999 "
+                     r"tangential linear_nohistory 0.0 0.0", deck)
+    assert "fix             integrate all nve" in deck
+    assert "pair/local" not in deck and "dump" not in deck.replace("rerun", "")
+
+
+def test_random_modulus_per_bead_is_refused_for_lammps():
+    base = ChainScene.uniform(100)
+    scene = ChainScene(radii=base.radii, masses=base.masses, E=np.linspace(150e9, 250e9, 100), nu=base.nu,
+                       impact_velocity=1.0, dt=1e-7, steps=10)
+    with pytest.raises(Exception, match="chain engine"):
+        scene.to_particles()
+
+
+def test_missing_lammps_says_how_to_install(monkeypatch):
+    from granlammps import runner
+
+    monkeypatch.setitem(sys.modules, "lammps", None)  # makes `import lammps` fail
+    with pytest.raises(LammpsUnavailableError, match="pip install 'lammps\\[mpi\\]' mpi4py"):
+        runner.load_lammps()

@@ -1,0 +1,131 @@
+"""Time step from physics, refused and warned time steps, and the RK4 solver's numerics."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from granlammps import contact, timestep
+from granlammps.chain import ChainSystem, rk4
+from granlammps.errors import ScenarioError
+from granlammps.materials import STEEL
+from granlammps.observables import Observables
+from granlammps.scene import ChainScene, suggest_dt
+
+R = 5e-3
+M = 4 / 3 * np.pi * R**3 * STEEL.rho
+K = float(contact.stiffness(STEEL.E, STEEL.nu, R, STEEL.E, STEEL.nu, R))
+
+
+def test_contact_time_is_the_hertz_time_at_the_energy_bound_of_the_relative_speed():
+    # ordered chain struck at v0: a pair's relative speed is at most sqrt(2 E / mu) = sqrt(2) v0 (mu = m/2)
+    scene = ChainScene.uniform(50, duration=1e-3, impact_velocity=2.0)
+    e_star = STEEL.E / (2 * (1 - STEEL.nu**2))
+    t_h = contact.hertz_time(M / 2, R / 2, e_star, np.sqrt(2) * 2.0)  # LIGGGHTS' t_H (SPEC.md §1)
+    assert timestep.contact_time(scene) == pytest.approx(float(t_h), rel=2e-3)  # 2.87 is rounded from 2.8683
+    assert suggest_dt(scene) == pytest.approx(timestep.SAFETY_FRACTION * timestep.contact_time(scene), rel=1e-12)
+    assert scene.dt == suggest_dt(scene)  # scenes take it when no dt is given
+
+
+def test_stability_bound_is_the_band_edge_of_the_ordered_chain():
+    # all contacts at the overlap holding the whole impact energy: omega_max = 2 sqrt(k_lin / m)
+    scene = ChainScene.uniform(30, duration=1e-3)
+    delta = (scene.impact_energy / (0.4 * K)) ** 0.4
+    assert timestep.max_frequency(scene) == pytest.approx(2 * np.sqrt(1.5 * K * np.sqrt(delta) / M), rel=1e-12)
+    assert timestep.stability_limit(scene) == pytest.approx(2 / timestep.max_frequency(scene), rel=1e-15)
+
+
+def test_two_bead_collision_at_the_suggested_dt_matches_the_closed_form():
+    # head-on collision of equal beads: the velocities exchange, the contact lasts contact_duration(k, m/2, v0)
+    system = ChainSystem(masses=[[M, M]], k=K, delta0=0.0, v0=[[1.0, 0.0]])
+    dt = timestep.suggest_dt(system)
+    t_c = float(contact.contact_duration(K, M / 2, 1.0))
+    steps = int(1.5 * t_c / dt)
+    out = rk4(system, dt, steps, Observables(every=1, velocity_beads=(0, 1), contact_forces=(0,), energy=True))
+    f = out["contact_force"][0][:, 0]
+    t_on = out["time"][f > 0]
+    assert t_on[-1] - t_on[0] == pytest.approx(t_c, abs=2 * dt)  # sampled every step: +-1 step at each end
+    # exchange exact up to the integration error of the non-smooth release: 4.2e-7 measured at 0.01 t_c
+    # (the O(dt^2.3) of benchmarks/README.md); 2e-6 is that with a margin of ~5
+    assert out["velocity"][0][-1] == pytest.approx([0.0, 1.0], abs=2e-6)
+    assert np.sum(out["velocity"][0][-1]) == pytest.approx(1.0, abs=1e-12)  # momentum: exact in RK4
+    e = out["ke"][0] + out["pe"][0]
+    assert np.max(np.abs(e / e[0] - 1)) < 1e-6  # RK4 at 0.01 t_c: measured 2e-8 (benchmarks/README.md)
+
+
+def test_dt_above_the_stability_limit_is_refused_naming_the_limit():
+    scene = ChainScene.uniform(100, duration=1e-3)
+    limit = timestep.stability_limit(scene)
+    with pytest.raises(ScenarioError, match=r"time\.dt_s: must be <= 1e-05 s, the stability limit"):
+        scene.with_duration(1e-3, dt=1.01 * limit)
+    with pytest.warns(timestep.TimeStepWarning, match="contact time"):
+        scene.with_duration(1e-3, dt=0.5 * limit)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        scene.with_duration(1e-3, dt=1e-7)  # the thesis' step: accurate, no warning
+
+
+def test_stability_limit_is_where_rk4_really_blows_up():
+    # Verlet's limit 2/omega is what check_dt enforces; classical RK4 is stable to 2 sqrt(2)/omega.
+    # Just below 2/omega RK4 runs (energy bounded); at 3/omega (> 2 sqrt 2) it diverges: the bound is not vacuous.
+    # The chain is precompressed so that its contacts stay closed near the bound's overlap.
+    system = ChainSystem(masses=np.full((1, 20), M), k=K, delta0=1e-5, v0=np.r_[1e-3, np.zeros(19)][None],
+                         end_load=[K * 1e-5**1.5])
+    omega = timestep.max_frequency(system)
+    obs = Observables(every=50, energy=True)
+    ok = rk4(system, 0.99 * 2 / omega, 2000, obs)
+    e = ok["ke"][0] + ok["pe"][0]
+    assert np.all(np.isfinite(e)) and np.max(np.abs(e - e[0])) / e[0] < 0.1
+    with np.errstate(all="ignore"):
+        bad = rk4(system, 3.0 / omega, 2000, obs)
+    eb = bad["ke"][0] + bad["pe"][0]
+    assert not np.all(np.isfinite(eb)) or np.max(np.abs(eb - eb[0])) / eb[0] > 10
+
+
+def test_rk4_reaches_fourth_order_when_contacts_never_open():
+    # a precompressed chain hit gently: the force stays smooth (delta > 0), so classical RK4 shows
+    # its formal order; the Hertz onset <delta>^{3/2} is what limits it otherwise (benchmarks/README.md)
+    n = 12
+    system = ChainSystem(masses=np.full((1, n), M), k=K, delta0=2e-6, v0=np.r_[0.01, np.zeros(n - 1)][None],
+                         end_load=[K * 2e-6**1.5])
+    duration = 2e-4
+
+    def final_u(dt):
+        out = rk4(system, dt, int(round(duration / dt)), Observables(every=int(round(duration / dt)), histories=True))
+        return out["u_history"][0][-1]
+
+    ref = final_u(2.5e-8)
+    e1 = np.max(np.abs(final_u(4e-7) - ref))
+    e2 = np.max(np.abs(final_u(2e-7) - ref))
+    assert np.log2(e1 / e2) == pytest.approx(4.0, abs=0.3)
+
+
+def test_energy_drift_at_the_suggested_dt_is_independent_of_impact_speed():
+    # Hertz chains are scale invariant: time scales as v^{-1/5}; dt = fraction * t_c scales the same way,
+    # so the relative energy error at 10 and 100 m/s is the same number (up to rounding)
+    drifts = []
+    for v in (10.0, 100.0):
+        scene = ChainScene.uniform(40, duration=4e-4 * v ** -0.2, impact_velocity=v,
+                                   observables=Observables(every=20, energy=True))
+        out = rk4(scene.to_system(), scene.dt, scene.steps, scene.observables)
+        e = out["ke"][0] + out["pe"][0]
+        drifts.append(np.max(np.abs(e - e[0])) / e[0])
+    assert drifts[0] > 0
+    assert drifts[1] == pytest.approx(drifts[0], rel=1e-4)
+
+
+def test_tiny_intruder_dimer_runs_stably_at_its_suggested_dt():
+    # eps = m2/m1 = 0.001 nonlocal dimer (SPEC.md §5): the light beads set dt (~50x below the ordered chain's)
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("stability", Path(__file__).parents[1] / "benchmarks" / "stability.py")
+    stability = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(stability)
+    system = stability.dimer(30, 0.001, 0.6436)
+    dt = timestep.suggest_dt(system)
+    ordered = suggest_dt(ChainScene.uniform(30, duration=1e-3))
+    assert dt < ordered / 10
+    out = rk4(system, dt, 5000, Observables(every=50, energy=True))
+    e = out["ke"][0] + out["pe"][0]
+    assert np.max(np.abs(e - e[0])) / e[0] < 1e-6  # measured 5e-10 over 65 000 steps (benchmarks/stability.py)

@@ -1,0 +1,95 @@
+"""Refused inputs: each raises ScenarioError naming the field and the allowed range."""
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granlammps.errors import ScenarioError
+from granlammps.observables import Observables
+from granlammps.scene import ChainScene
+
+BASE = {
+    "name": "t",
+    "chain": {"n_beads": 5, "radius_m": 5e-3, "material": "steel", "impact_velocity_m_per_s": 1.0},
+    "time": {"duration_s": 1e-5, "dt_s": 1e-7},
+}
+
+
+def _with(section, key, value):
+    data = {k: dict(v) if isinstance(v, dict) else v for k, v in BASE.items()}
+    if value is None:
+        del data[section][key]
+    else:
+        data[section][key] = value
+    return data
+
+
+def test_base_scene_is_valid():
+    scene = ChainScene.from_dict(BASE)
+    assert scene.n == 5 and scene.steps == 100
+
+
+@pytest.mark.parametrize("section,key,value,field,allowed", [
+    ("chain", "radius_m", -5e-3, "chain.radius_m", "> 0"),
+    ("chain", "radius_m", [5e-3, 5e-3, 0.0, 5e-3, 5e-3], "chain.radius_m", "> 0"),
+    ("chain", "mass_kg", [1e-3, 1e-3, -1e-3, 1e-3, 1e-3], "chain.mass_kg", "> 0"),
+    ("chain", "density_kg_per_m3", 0.0, "chain.density_kg_per_m3", "> 0"),
+    ("chain", "E_Pa", -1.0, "chain.E_Pa", "> 0 Pa"),
+    ("chain", "nu", 0.5, "chain.nu", r"in \(-1, 0.5\)"),
+    ("chain", "nu", -1.0, "chain.nu", r"in \(-1, 0.5\)"),
+    ("chain", "gaps_m", [0.0, -1e-6, 0.0, 0.0], "chain.gaps_m", "may not overlap"),
+    ("time", "duration_s", -1e-3, "time.duration_s", "> 0 s"),
+    ("time", "dt_s", 0.0, "time.dt_s", "> 0 s"),
+    ("chain", "n_beads", 1, "chain.n_beads", ">= 2"),
+    ("chain", "radius_m", None, "chain.radius_m", "required"),
+    ("chain", "impact_velocity_m_per_s", None, "chain.impact_velocity_m_per_s", "required"),
+    ("time", "duration_s", None, "time.duration_s", "required"),
+    ("chain", "colour", "red", "chain: unknown key", "allowed"),
+])
+def test_refused(section, key, value, field, allowed):
+    with pytest.raises(ScenarioError, match=f"{field}.*{allowed}"):
+        ChainScene.from_dict(_with(section, key, value))
+
+
+def test_missing_table_and_material():
+    with pytest.raises(ScenarioError, match=r"\[time\]"):
+        ChainScene.from_dict({"chain": BASE["chain"]})
+    chain = dict(BASE["chain"])
+    del chain["material"]
+    with pytest.raises(ScenarioError, match="chain.material"):
+        ChainScene.from_dict({"chain": chain, "time": BASE["time"]})
+
+
+def test_observable_indices_and_intervals():
+    with pytest.raises(ScenarioError, match="observables.velocity_beads.*\\[0, 4\\]"):
+        ChainScene.from_dict({**BASE, "observables": {"velocity_beads": [7]}})
+    with pytest.raises(ScenarioError, match="observables.contact_forces"):
+        ChainScene.from_dict({**BASE, "observables": {"contact_forces": [4]}})
+    with pytest.raises(ScenarioError, match="observables.every"):
+        Observables(every=0)
+    with pytest.raises(ScenarioError, match="observables: unknown key"):
+        Observables.from_dict({"velocities": True})
+
+
+def test_every_shipped_scene_file_parses():
+    inputs = Path(__file__).resolve().parents[1] / "inputs"
+    files = sorted(inputs.glob("*.toml"))
+    assert files
+    for path in files:
+        data = tomllib.loads(path.read_text())
+        if "chain" in data:
+            assert ChainScene.from_toml(path).n >= 2
+
+
+def test_cli_prints_one_line_and_exits_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[chain]\nn_beads = 5\nradius_m = -1.0\nmaterial = "steel"\nimpact_velocity_m_per_s = 1.0\n'
+                   '[time]\nduration_s = 1e-5\n')
+    proc = subprocess.run([sys.executable, "-m", "granlammps.cli", "run", str(bad)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "chain.radius_m" in lines[0] and "> 0 m" in lines[0]
+    assert "Traceback" not in proc.stderr
