@@ -10,7 +10,8 @@ sampling and interpolation are identical for every engine and cancel in the
 errors, which are then integration errors only.  The separate error of
 sampling a running peak every k steps is measured by sampling_error().
 
-* chain: granlammps.chain.rk4 (compiled kernel), histories every SAMPLE_S.
+* chain: granlammps.chain.rk4 or granlammps.integrators.verlet (compiled
+  kernels), histories every SAMPLE_S.
 * lammps: the package's deck (granlammps.lammps_io.render_deck) plus, in
   place of the Python runner's stops, in-engine reductions stored by
   ``fix vector``: prefix sums of f_x give the contact forces
@@ -28,6 +29,7 @@ import numpy as np
 
 from granlammps.chain import ChainSystem, rk4
 from granlammps.chain_jit import _accel
+from granlammps.integrators import verlet
 from granlammps.materials import STEEL
 from granlammps.observables import Observables
 from granlammps.randomness import random_factors, realization_rngs
@@ -61,14 +63,13 @@ def totals_from_contacts(cf, contacts, beads):
     return np.stack([cf[:, col[b - 1]] + cf[:, col[b]] for b in beads], axis=1)
 
 
-def leading_peak(t, y, level=0.5):
-    """(value, time) of the leading pulse in samples y(t): the first local maximum reaching ``level`` x max(y),
-    refined by the parabola through it and its two neighbours."""
-    top = level * np.max(y)
-    i = int(np.argmax(y >= top))
-    while i + 1 < len(y) and y[i + 1] >= y[i]:
-        i += 1
-    i = int(np.clip(i, 1, len(y) - 2))
+def leading_peak(t, y, level=0.5, window_s=4e-5):
+    """(value, time) of the leading pulse in samples y(t): the largest sample within ``window_s`` (about the
+    pulse duration) after y first reaches ``level`` x max(y), refined by the parabola through it and its
+    two neighbours."""
+    i0 = int(np.argmax(y >= level * np.max(y)))
+    w = max(2, int(round(window_s / (t[1] - t[0]))))
+    i = int(np.clip(i0 + np.argmax(y[i0:i0 + w]), 1, len(y) - 2))
     y0, y1, y2 = y[i - 1], y[i], y[i + 1]
     den = y0 - 2 * y1 + y2
     off = 0.5 * (y0 - y2) / den if den != 0 else 0.0
@@ -87,16 +88,17 @@ def functionals(t, totals, energy):
     return np.array(peaks[:-1]), float(times[-1]), drift
 
 
-def run_chain(scene, duration, probes, far, dt, kernel="numba"):
+def run_chain(scene, duration, probes, far, dt, kernel="numba", scheme="rk4"):
     every = int(round(SAMPLE_S / dt))
     assert abs(every * dt - SAMPLE_S) < 1e-9 * SAMPLE_S, (dt, SAMPLE_S)
     beads, contacts = _contacts(probes, far)
     obs = Observables(every=every, contact_forces=tuple(contacts), energy=True)
     steps = int(round(duration / dt))
     system = scene.to_system()
-    rk4(system, dt, 2 * every, obs, kernel=kernel)  # compile / warm up
+    integrate = rk4 if scheme == "rk4" else verlet
+    integrate(system, dt, 2 * every, obs, kernel=kernel)  # compile / warm up
     t0 = time.perf_counter()
-    out = rk4(system, dt, steps, obs, kernel=kernel)
+    out = integrate(system, dt, steps, obs, kernel=kernel)
     wall = time.perf_counter() - t0
     tot = totals_from_contacts(out["contact_force"][0], contacts, beads)
     return wall, functionals(out["time"], tot, out["ke"][0] + out["pe"][0]), steps

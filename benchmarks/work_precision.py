@@ -4,9 +4,12 @@
 
 One problem, three engines, one run: a steel chain (R = 5 mm, struck at
 1 m/s, 1000 beads), ordered and with uniform random mass eps = 0.5.  Errors
-are against SciPy's DOP853 at rtol = 1e-12 (checked against rtol = 1e-11):
-peak total force at beads N/4, N/2, 3N/4 (max over the three), arrival time
-of the leading pulse at bead N-10, max relative energy drift.  See
+are against a reference: SciPy's DOP853 at rtol = 1e-12 (checked against
+rtol = 1e-11) on the ordered chain; RK4 at a fine dt on the random chain,
+where DOP853 is too slow and too inexact to serve.  Quantities: peak total
+force of the leading pulse at beads N/4, N/2, 3N/4 (max error over the
+three), arrival time of the leading pulse at bead N-10, max relative energy
+drift.  The wall time of one run is what the engine needs for it.  See
 benchmarks/_engines.py for how each engine is run and measured.
 
 Writes out/work_precision.json and out/work_precision.png.
@@ -29,10 +32,14 @@ TARGET = 1e-4  # peak-force error at which speeds are compared
 ORDER_KEY = {"peak_force_rel_err": "peak_force", "arrival_rel_err": "arrival", "energy_rel_drift": "energy"}
 LADDERS = {
     "quick": {"chain_rk4": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7], "lammps_verlet": [8e-7, 4e-7, 2e-7, 1e-7],
-              "dop853": [1e-3, 1e-4, 1e-5, 1e-7, 1e-9], "sampling_k": [1, 2, 4, 8, 16, 32, 64]},
+              "chain_verlet": [8e-7, 4e-7, 2e-7, 1e-7],
+              "dop853": [1e-3, 1e-4, 1e-5, 1e-7, 1e-9], "dop853_random": [1e-3, 1e-4, 1e-5, 1e-6],
+              "random_ref_dt": 3.125e-8, "sampling_k": [1, 2, 4, 8, 16, 32, 64]},
     "full": {"chain_rk4": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7, 6.25e-8],
+             "chain_verlet": [8e-7, 4e-7, 2e-7, 1e-7, 5e-8, 2.5e-8],
              "lammps_verlet": [8e-7, 4e-7, 2e-7, 1e-7, 5e-8, 2.5e-8],
              "dop853": [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
+             "dop853_random": [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8], "random_ref_dt": 1.5625e-8,
              "sampling_k": [1, 2, 4, 8, 16, 32, 64, 128]},
 }
 REF_RTOL, CHECK_RTOL = 1e-12, 1e-11
@@ -74,20 +81,34 @@ def wall_at_error(rows, target, key="peak_force_rel_err"):
 
 def run_problem(eps, ladder, outdir, log):
     scene, duration, probes, far = E.problem(N_BEADS, eps)
-    log(f"[eps={eps}] reference DOP853 rtol={REF_RTOL:g} ...")
-    ref_wall, ref, ref_nfev = E.run_dop853(scene, duration, probes, far, REF_RTOL)
-    _, check, _ = E.run_dop853(scene, duration, probes, far, CHECK_RTOL)
+    if eps == 0:
+        log(f"[eps={eps}] reference DOP853 rtol={REF_RTOL:g} ...")
+        ref_wall, ref, ref_nfev = E.run_dop853(scene, duration, probes, far, REF_RTOL)
+        _, check, _ = E.run_dop853(scene, duration, probes, far, CHECK_RTOL)
+        reference = {"method": "DOP853", "rtol": REF_RTOL, "wall_s": ref_wall, "nfev": ref_nfev, "check": f"rtol {CHECK_RTOL:g}"}
+        tolerances = ladder["dop853"]
+    else:
+        # DOP853 is no usable reference here: the random chain's many contact onsets make it
+        # slow (2.5e6 evaluations at rtol 1e-10, 50 s) and its energy drift (2.6e-6 at 1e-10) is
+        # worse than RK4's at 1.25e-7; the reference is RK4 at a fine dt, checked at twice that dt
+        dt_ref = ladder["random_ref_dt"]
+        log(f"[eps={eps}] reference chain RK4 dt={dt_ref:g} ...")
+        ref_wall, ref, _ = E.run_chain(scene, duration, probes, far, dt_ref)
+        _, check, _ = E.run_chain(scene, duration, probes, far, 2 * dt_ref)
+        reference = {"method": "chain RK4", "dt": dt_ref, "wall_s": ref_wall, "check": f"dt {2 * dt_ref:g}"}
+        tolerances = ladder["dop853_random"]
     ref_acc = errors(check, ref)
-    engines = {"chain_rk4": [], "lammps_verlet": [], "dop853": []}
-    for dt in ladder["chain_rk4"]:
-        wall, funcs, steps = E.run_chain(scene, duration, probes, far, dt)
-        engines["chain_rk4"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
-        log(f"  chain RK4  dt={dt:.3g}: {wall:.3f} s  {engines['chain_rk4'][-1]}")
+    engines = {"chain_rk4": [], "chain_verlet": [], "lammps_verlet": [], "dop853": []}
+    for scheme in ("rk4", "verlet"):
+        for dt in ladder[f"chain_{scheme}"]:
+            wall, funcs, steps = E.run_chain(scene, duration, probes, far, dt, scheme=scheme)
+            engines[f"chain_{scheme}"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
+            log(f"  chain {scheme:6s} dt={dt:.3g}: {wall:.3f} s  {engines[f'chain_{scheme}'][-1]}")
     for dt in ladder["lammps_verlet"]:
         wall, funcs, steps = E.run_lammps(scene, duration, probes, far, dt, outdir / "lammps_wp")
         engines["lammps_verlet"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
         log(f"  LAMMPS     dt={dt:.3g}: {wall:.3f} s  {engines['lammps_verlet'][-1]}")
-    for rtol in ladder["dop853"]:
+    for rtol in tolerances:
         wall, funcs, nfev = E.run_dop853(scene, duration, probes, far, rtol)
         engines["dop853"].append({"dt": None, "rtol": rtol, "wall_s": wall, "nfev": nfev, **errors(funcs, ref)})
         log(f"  DOP853   rtol={rtol:.0e}: {wall:.3f} s  {engines['dop853'][-1]}")
@@ -102,16 +123,21 @@ def run_problem(eps, ladder, outdir, log):
             "in": "dt" if name != "dop853" else "1/nfev (work)",
         }
     walls = {name: wall_at_error(rows, TARGET) for name, rows in engines.items()}
+    # the chain solver's time at the target: RK4 (the contract's scheme), and its faster scheme there
+    best = min(("chain_rk4", "chain_verlet"), key=lambda k: walls[k][0])
     speed = {
         "target_peak_force_rel_err": TARGET,
         "wall_s_at_target": {k: w for k, (w, _) in walls.items()},
         "extrapolated": {k: x for k, (_, x) in walls.items()},
         "lammps_verlet": walls["lammps_verlet"][0] / walls["chain_rk4"][0],
         "dop853": walls["dop853"][0] / walls["chain_rk4"][0],
+        "chain_best_scheme": best,
+        "lammps_verlet_vs_best_chain": walls["lammps_verlet"][0] / walls[best][0],
+        "dop853_vs_best_chain": walls["dop853"][0] / walls[best][0],
     }
     dt_s = timestep.suggest_dt(scene)
     at_default = {}
-    for name in ("chain_rk4", "lammps_verlet"):
+    for name in ("chain_rk4", "chain_verlet", "lammps_verlet"):
         rows = sorted(engines[name], key=lambda r: r["dt"])
         at_default[name] = {
             key: float(np.exp(np.interp(np.log(dt_s), np.log([r["dt"] for r in rows]), np.log([max(r[key], 1e-16) for r in rows]))))
@@ -120,9 +146,8 @@ def run_problem(eps, ladder, outdir, log):
     return {
         "eps": eps, "n_beads": N_BEADS, "duration_s": duration, "probe_beads": probes, "far_bead": far,
         "engines": engines, "orders": orders, "speedup_at_equal_error": speed,
-        "reference": {"method": "DOP853", "rtol": REF_RTOL, "wall_s": ref_wall, "nfev": ref_nfev,
-                      "peak_force_N": ref[0].tolist(), "arrival_s": ref[1], "energy_rel_drift": ref[2],
-                      "accuracy_vs_rtol_1e-11": ref_acc},
+        "reference": {**reference, "peak_force_N": ref[0].tolist(), "arrival_s": ref[1], "energy_rel_drift": ref[2],
+                      "difference_to_check": ref_acc},
         "suggested_dt": {"fraction": timestep.SAFETY_FRACTION, "dt_s": dt_s,
                          "contact_time_s": timestep.contact_time(scene), "stability_limit_s": timestep.stability_limit(scene),
                          "errors_at_suggested_dt": at_default},
@@ -139,7 +164,8 @@ def plot(result, path):
             ("energy_rel_drift", "max energy drift")]
     probs = [("ordered", result["ordered"]), ("random eps=0.5", result["random_eps0.5"])]
     fig, axes = plt.subplots(3, 3, figsize=(13, 11))
-    styles = {"chain_rk4": ("C0", "o", "chain RK4"), "lammps_verlet": ("C1", "s", "LAMMPS Verlet"),
+    styles = {"chain_rk4": ("C0", "o", "chain RK4"), "chain_verlet": ("C3", "v", "chain Verlet"),
+              "lammps_verlet": ("C1", "s", "LAMMPS Verlet"),
               "dop853": ("C2", "^", "SciPy DOP853")}
     for row, (title, res) in enumerate(probs):
         for col, (key, label) in enumerate(keys):
@@ -165,7 +191,7 @@ def plot(result, path):
     ax.set_title(f"sampling error (chain RK4, dt = {s['dt']:.3g} s)")
     ax.legend(fontsize=7)
     ax = axes[2, 1]
-    for name in ("chain_rk4", "lammps_verlet"):
+    for name in ("chain_rk4", "chain_verlet", "lammps_verlet"):
         rows = result["ordered"]["engines"][name]
         c, mk, lab = styles[name]
         ax.loglog([r["dt"] for r in rows], [r["peak_force_rel_err"] for r in rows], marker=mk, color=c, label=lab)
@@ -206,8 +232,10 @@ def main(argv=None):
     (args.out / "work_precision.json").write_text(json.dumps(result, indent=1))
     plot(result, args.out / "work_precision.png")
     sp = result["speedup_at_equal_error"]
-    log(f"speedup at peak-force error {TARGET:g} (ordered): LAMMPS/chain = {sp['lammps_verlet']:.2f}, "
-        f"DOP853/chain = {sp['dop853']:.2f}; orders: " + json.dumps(result["ordered"]["orders"]))
+    log(f"speedup at peak-force error {TARGET:g} (ordered): LAMMPS/chain RK4 = {sp['lammps_verlet']:.2f}, "
+        f"DOP853/chain RK4 = {sp['dop853']:.2f}; against the faster chain scheme ({sp['chain_best_scheme']}): "
+        f"{sp['lammps_verlet_vs_best_chain']:.2f}, {sp['dop853_vs_best_chain']:.2f}; orders: "
+        + json.dumps(result["ordered"]["orders"]))
     log(f"wrote {args.out / 'work_precision.json'} and work_precision.png")
 
 

@@ -157,3 +157,28 @@ def forces_batch(u, k, d0, has2, k2, d02, load, inv_m, d, f, d2, f2, acc):
                 x = x if x > 0.0 else 0.0
                 d2[b, c] = x
         _accel(ub, k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], fb, f2[b], acc[b])
+
+
+@njit(cache=True, nogil=True)
+def verlet_steps(u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, peak_every,
+                 do_force, peak_f, peak_t, do_ke, peak_ke):
+    """``n_steps`` velocity-Verlet steps in place (mirrors ``integrators._verlet_numpy``); a holds a(u) in and out."""
+    B, n = u.shape
+    h2 = 0.5 * dt
+    f = np.zeros(max(n - 1, 1))
+    f2 = np.zeros(max(n - 2, 1))
+    tot = np.empty(n)
+    for b in range(B):
+        ub, vb, ab = u[b], v[b], a[b]
+        kb, d0b, k2b, d02b, imb = k[b], d0[b], k2[b], d02[b], inv_m[b]
+        lb = load[b]
+        for j in range(n_steps):
+            step = first_step + j
+            if j > 0 and (do_force or do_ke) and step % peak_every == 0:  # f, f2 hold the forces at u_step
+                _peaks(step, dt, f, has2, f2, vb, m[b], do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
+            for i in range(n):
+                vb[i] += h2 * ab[i]
+                ub[i] += dt * vb[i]
+            _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, ab)
+            for i in range(n):
+                vb[i] += h2 * ab[i]

@@ -47,9 +47,9 @@ def cmd_demo(args) -> int:
 
 def cmd_run(args) -> int:
     from .engines import run
-    from .scene import ChainScene
+    from .scene import load_scene
 
-    scene = ChainScene.from_toml(args.scene)
+    scene = load_scene(args.scene)
     out = Path(args.out)
     workdir = out / f"{scene.name}-lammps" if args.engine == "lammps" else None
     comm = _comm() if args.engine == "lammps" else None
@@ -57,7 +57,8 @@ def cmd_run(args) -> int:
     if _rank() == 0:
         path = result.save(out / f"{scene.name}.{args.engine}.h5")
         prov = result.provenance
-        print(f"{scene.name}: {scene.n} beads, {scene.steps} steps of {scene.dt:.3g} s on {args.engine} "
+        size = getattr(scene, "n", None) or scene.packing.n
+        print(f"{scene.name}: {size} spheres, {scene.steps} steps of {scene.dt:.3g} s on {args.engine} "
               f"({prov['ranks']} rank(s)), {prov['wall_s']:.2f} s wall")
         print(f"result: {path}")
     return 0

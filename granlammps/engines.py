@@ -41,9 +41,45 @@ def run_lammps_scene(scene: ChainScene, workdir=None, comm=None, progress=None) 
                       workdir=workdir, comm=comm, progress=progress, seed=scene.seed)
 
 
-def run(scene: ChainScene, engine: str = "chain", workdir=None, comm=None, progress=None) -> Result:
-    """Run ``scene`` on ``engine`` ("chain" or "lammps")."""
+def run(scene, engine: str = "chain", workdir=None, comm=None, progress=None) -> Result:
+    """Run ``scene`` on ``engine`` ("chain" or "lammps").
+
+    A :class:`~granlammps.packing_scene.PackingScene` runs in LAMMPS, or on the
+    chain engine as its 1D equivalent (normal planar impact only; layer l is
+    bead l, so ``layer_velocities`` become ``velocity_beads``).
+    """
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
+    if not isinstance(scene, ChainScene):
+        if engine == "lammps":
+            return run_packing(scene, workdir=workdir, comm=comm, progress=progress)
+        return run_equivalent(scene, progress=progress)
     if engine == "chain":
         return run_chain(scene, progress=progress)
     return run_lammps_scene(scene, workdir=workdir, comm=comm, progress=progress)
+
+
+def run_packing(scene, workdir=None, comm=None, progress=None) -> Result:
+    """A :class:`~granlammps.packing_scene.PackingScene` in LAMMPS (all ranks of ``comm`` must call)."""
+    from .runner import run_lammps
+
+    return run_lammps(scene.to_particles(), scene.observables, scene.dt, scene.steps, scene.name,
+                      workdir=workdir, comm=comm, progress=progress, seed=scene.seed)
+
+
+def run_equivalent(scene, progress=None) -> Result:
+    """The 1D equivalent chain of a planar packing scene on the chain engine."""
+    from dataclasses import replace
+
+    from .equivalents import equivalent_chain
+
+    require(scene.impact.kind == "planar" and scene.impact.theta_deg == 90.0, "impact",
+            "a normal planar impact (theta_deg = 90) for the 1D equivalent chain; use --engine lammps", scene.impact.kind)
+    require(scene.randomness.eps == 0.0, "randomness.eps", "0 for the 1D equivalent chain (layers move alike only "
+            "when ordered); use --engine lammps", scene.randomness.eps)
+    obs = scene.observables
+    chain_obs = replace(obs, velocity_beads=obs.layer_velocities, layer_velocities=(),
+                        contact_forces=obs.layer_contacts, layer_contacts=())
+    eq = equivalent_chain(scene)
+    return run_chain_system(eq.system(), scene.dt, scene.steps, chain_obs, scene.name, seed=scene.seed,
+                            progress=progress, equivalent_of=scene.packing.lattice)
+

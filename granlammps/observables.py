@@ -27,6 +27,11 @@ class Observables:
     energy:         ensemble kinetic and potential energy histories [J].
     histories:      displacement and velocity of every bead at every sample
                     (LAMMPS: a dump file read back with MDAnalysis).
+    layer_velocities: layers (packings) whose mean velocity vector [m/s]
+                    is recorded.
+    layer_contacts: upper layers l of the layer pairs (l, l+1) whose mean
+                    contact force [N] is recorded, split by contact class
+                    I (lower sphere at -x or straight below) and II (at +x).
     virial:         virial G(t) = sum_i m_i v_i u_i [J s] at every sample
                     (u from the reference state; chain engine only).
     """
@@ -40,6 +45,8 @@ class Observables:
     energy: bool = False
     histories: bool = False
     virial: bool = False
+    layer_velocities: tuple[int, ...] = ()
+    layer_contacts: tuple[int, ...] = ()
 
     def __post_init__(self):
         require(int(self.every) == self.every and self.every >= 1, "observables.every", "an integer >= 1 (steps)", self.every)
@@ -49,6 +56,8 @@ class Observables:
         )
         object.__setattr__(self, "velocity_beads", tuple(int(i) for i in self.velocity_beads))
         object.__setattr__(self, "contact_forces", tuple(int(i) for i in self.contact_forces))
+        object.__setattr__(self, "layer_velocities", tuple(int(i) for i in self.layer_velocities))
+        object.__setattr__(self, "layer_contacts", tuple(int(i) for i in self.layer_contacts))
 
     @classmethod
     def from_dict(cls, data: dict) -> "Observables":
@@ -66,12 +75,20 @@ class Observables:
         for c in self.contact_forces:
             require(0 <= c < n_beads - 1, "observables.contact_forces", f"contact indices in [0, {n_beads - 2}]", c)
 
+    def check_layers(self, n_layers: int) -> None:
+        """Refuse layer indices outside a packing of ``n_layers`` layers."""
+        for i in self.layer_velocities:
+            require(0 <= i < n_layers, "observables.layer_velocities", f"layers in [0, {n_layers - 1}]", i)
+        for i in self.layer_contacts:
+            require(0 <= i < n_layers - 1, "observables.layer_contacts", f"upper layers in [0, {n_layers - 2}]", i)
+
     @property
     def needs_contacts(self) -> bool:
         """True if any requested quantity needs per-contact forces."""
-        return bool(self.contact_forces) or self.peak_force or self.energy
+        return bool(self.contact_forces or self.layer_contacts) or self.peak_force or self.energy
 
     @property
     def any(self) -> bool:
         """True if anything at all is requested."""
-        return bool(self.velocity_beads or self.needs_contacts or self.peak_ke or self.histories)
+        return bool(self.velocity_beads or self.layer_velocities or self.needs_contacts or self.peak_ke
+                    or self.histories or self.virial)

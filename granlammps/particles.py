@@ -33,9 +33,11 @@ class Particles:
     periodic: tuple[bool, bool, bool]
     dimension: int
     axis: int
+    layers: np.ndarray | None = None
 
     @classmethod
-    def from_per_sphere(cls, positions, radii, densities, E, nu, velocities, periodic, dimension, axis, box=None):
+    def from_per_sphere(cls, positions, radii, densities, E, nu, velocities, periodic, dimension, axis, box=None,
+                        layers=None):
         """Group per-sphere (E, nu) into types; box defaults to the bounding box + one diameter."""
         E = np.asarray(E, float)
         nu = np.asarray(nu, float)
@@ -59,6 +61,7 @@ class Particles:
             velocities=np.asarray(velocities, float), types=types.ravel().astype(int),
             type_E=pairs[:, 0].copy(), type_nu=pairs[:, 1].copy(), box_lo=lo, box_hi=hi,
             periodic=tuple(bool(p) for p in periodic), dimension=int(dimension), axis=int(axis),
+            layers=None if layers is None else np.asarray(layers, int),
         )
 
     @property
@@ -68,6 +71,15 @@ class Particles:
     @property
     def n_types(self) -> int:
         return len(self.type_E)
+
+    def minimum_image(self, d: np.ndarray) -> np.ndarray:
+        """Branch vectors d (m, 3) [m] wrapped to the nearest periodic image."""
+        d = np.array(d, float)
+        length = self.box_hi - self.box_lo
+        for k in range(3):
+            if self.periodic[k]:
+                d[:, k] -= length[k] * np.round(d[:, k] / length[k])
+        return d
 
     @property
     def masses(self) -> np.ndarray:

@@ -76,6 +76,22 @@ class _Observer:
             self.out["peak_force_time"] = np.zeros((1, n))
         if obs.peak_ke:
             self.out["peak_ke"] = np.zeros((1, n))
+        if obs.layer_velocities or obs.layer_contacts:
+            self._layer_setup(n_samples)
+
+    def _layer_setup(self, n_samples: int) -> None:
+        """Sphere counts per layer and the reference class (I/II) of every possible layer pair."""
+        p, obs = self.p, self.obs
+        self.layer_count = np.bincount(p.layers)
+        if obs.layer_velocities:
+            self.out["layer_velocity_layers"] = np.asarray(obs.layer_velocities)
+            self.out["layer_velocity"] = np.zeros((1, n_samples, len(obs.layer_velocities), 3))
+        if obs.layer_contacts:
+            self.out["layer_contact_layers"] = np.asarray(obs.layer_contacts)
+            self.out["layer_contact_force"] = np.zeros((1, n_samples, len(obs.layer_contacts), 2))
+            slot = np.full(p.layers.max() + 1, -1)
+            slot[list(obs.layer_contacts)] = np.arange(len(obs.layer_contacts))
+            self.contact_slot = slot
 
     # -- raw reads ------------------------------------------------------
     def velocities(self) -> np.ndarray:
@@ -102,7 +118,7 @@ class _Observer:
         peaks = (obs.peak_force or obs.peak_ke) and step % obs.peak_every == 0
         if not (sample or peaks):
             return
-        v = self.velocities() if (obs.velocity_beads or obs.peak_ke or obs.energy) else None
+        v = self.velocities() if (obs.velocity_beads or obs.layer_velocities or obs.peak_ke or obs.energy) else None
         if obs.needs_contacts:
             pairs, dist, fmag, fxyz = self.contacts()
         if peaks and obs.peak_force:
@@ -132,6 +148,28 @@ class _Observer:
             out["ke"][0, i] = self.lmp.numpy.extract_compute(KE, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
             overlap = self.p.radii[pairs[:, 0]] + self.p.radii[pairs[:, 1]] - dist
             out["pe"][0, i] = self.comm.allreduce(float(0.4 * np.sum(fmag * np.maximum(overlap, 0.0))))
+        if obs.layer_velocities or obs.layer_contacts:
+            self._layer_sample(i, v, pairs, fmag)
+
+    def _layer_sample(self, i: int, v, pairs, fmag) -> None:
+        """Mean velocity of chosen layers; contact force per upper-layer sphere, by class I/II."""
+        p, obs, out = self.p, self.obs, self.out
+        if obs.layer_velocities:
+            sums = np.stack([np.bincount(p.layers, v[:, d], len(self.layer_count)) for d in range(3)], axis=1)
+            out["layer_velocity"][0, i] = (sums / self.layer_count[:, None])[list(obs.layer_velocities)]
+        if obs.layer_contacts:
+            la, lb = p.layers[pairs[:, 0]], p.layers[pairs[:, 1]]
+            upper = np.where(la <= lb, pairs[:, 0], pairs[:, 1])
+            lower = np.where(la <= lb, pairs[:, 1], pairs[:, 0])
+            lu = p.layers[upper]
+            keep = (p.layers[lower] - lu == 1) & (self.contact_slot[lu] >= 0)
+            d = p.minimum_image(p.positions[lower[keep]] - p.positions[upper[keep]])
+            cls = (d[:, 0] > 1e-9 * p.radii.min()).astype(int)
+            slot = self.contact_slot[lu[keep]]
+            sums = np.zeros((len(obs.layer_contacts), 2))
+            np.add.at(sums, (slot, cls), fmag[keep])
+            sums = self.comm.allreduce(sums)
+            out["layer_contact_force"][0, i] = sums / self.layer_count[list(obs.layer_contacts)][:, None]
 
     def _peak_force(self, step: int, pairs, fxyz) -> None:
         """Running peak of the total compressive force (3.3) = |(sum_j |F_x|, sum_j |F_y|, sum_j |F_z|)|."""

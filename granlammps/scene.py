@@ -227,3 +227,27 @@ def _scene_from_dict(data: dict) -> ChainScene:
         name=str(data.get("name", "chain")), seed=data.get("seed"),
     )
     return scene.with_duration(float(t["duration_s"]), t.get("dt_s"))
+
+
+def load_scene(path: str | Path):
+    """A scene file: ``[chain]`` gives a :class:`ChainScene`, ``[packing]`` a
+    :class:`~granlammps.packing_scene.PackingScene`."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError(f"scene file {path}: cannot be read ({exc})") from exc
+    if "packing" in data:
+        from .packing_scene import packing_scene_from_dict
+
+        return packing_scene_from_dict(data)
+    return _scene_from_dict(data)
+
+
+def bundled_scene(name: str):
+    """A scene file shipped in ``inputs/`` (e.g. ``"plane-equivalence-fcc.quick"``)."""
+    from importlib import resources
+
+    path = resources.files("granlammps.inputs").joinpath(f"{name}.toml")
+    require(path.is_file(), "scene", f"a file of inputs/ (no {name}.toml)", name)
+    return load_scene(Path(str(path)))

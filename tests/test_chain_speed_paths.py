@@ -68,3 +68,27 @@ def test_compiled_forces_equal_numpy_forces():
 def test_unknown_kernel_is_refused():
     with pytest.raises(ScenarioError, match="kernel"):
         rk4(_batch(False, False), 1e-7, 10, ALL, kernel="fortran")
+
+
+@pytest.mark.parametrize("nonlocal_", [False, True])
+def test_verlet_compiled_and_numpy_paths_agree_bit_for_bit(nonlocal_):
+    from granlammps.integrators import verlet
+
+    system = _batch(nonlocal_, True)
+    ref = verlet(system, 1e-7, 1000, ALL, kernel="numpy")
+    fast = verlet(system, 1e-7, 1000, ALL, kernel="numba")
+    assert np.max(ref["peak_force"]) > 1.0
+    for key in ref:
+        assert np.array_equal(ref[key], fast[key]), key
+
+
+def test_verlet_and_rk4_converge_to_the_same_trajectory():
+    # two schemes, one solution: Verlet's error is O(dt^2), so at dt = 2.5e-8 s the peak forces agree
+    # with RK4's to ~1e-6 (benchmarks/README.md: Verlet peak-force error 5e-6 at 1e-7 s, order 2)
+    from granlammps.integrators import verlet
+
+    scene = ChainScene.uniform(60, duration=8e-4, dt=2.5e-8)
+    obs = Observables(every=10**6, peak_force=True)
+    a = rk4(scene.to_system(), scene.dt, scene.steps, obs)["peak_force"][0][5:35]
+    b = verlet(scene.to_system(), scene.dt, scene.steps, obs)["peak_force"][0][5:35]
+    assert np.max(np.abs(a - b) / a) < 2e-6

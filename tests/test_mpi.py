@@ -32,3 +32,20 @@ def test_two_ranks_match_one(tmp_path):
     for name in a.arrays:
         scale = max(np.max(np.abs(a[name])), 1e-300)
         assert np.max(np.abs(a[name] - b[name])) / scale < 1e-9, name
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(not MPIRUN.exists() and shutil.which("mpirun") is None, reason="no mpirun")
+def test_reproduction_on_two_ranks_writes_the_same_values(tmp_path):
+    import json
+
+    mpirun = str(MPIRUN) if MPIRUN.exists() else shutil.which("mpirun")
+    cli = [sys.executable, "-m", "granlammps.cli", "reproduce", "dimer-equivalence", "--quick"]
+    one = subprocess.run(cli + ["--out", str(tmp_path / "one")], capture_output=True, text=True)
+    two = subprocess.run([mpirun, "-np", "2"] + cli + ["--out", str(tmp_path / "two")],
+                         capture_output=True, text=True, timeout=600)
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    a, b = (json.loads((tmp_path / d / "dimer-equivalence" / "result.json").read_text()) for d in ("one", "two"))
+    assert b["provenance"]["lammps"]["ranks"] == 2
+    for key, val in a["values"].items():
+        assert b["values"][key] == pytest.approx(val, rel=1e-9, abs=1e-300), key

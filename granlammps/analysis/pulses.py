@@ -9,9 +9,11 @@ Result's ``u_history``.  Rules (stated, not by eye):
 * leading pulse: the largest force among the ``LEAD_WINDOW`` beads ending at
   the front (about two solitary-wave widths), its amplitude and bead;
 * global maximum: the largest force in the snapshot, its amplitude and bead;
-* transition: the first sample from which on the global maximum is never
-  again inside the leading window (the pulse has fallen below the scatter
-  behind it, for good); its time and the leading pulse's bead then;
+* transition: the first sample from which the global maximum stays outside
+  the leading window for ``PERSIST`` consecutive samples (the pulse has
+  fallen below the scatter behind it; later the faster, stronger scatter may
+  catch up with the weak leading pulse again); its time and the leading
+  pulse's bead then;
 * silent region: the beads directly behind the leading window whose force
   stays below ``SILENT_FRACTION`` of the leading amplitude (length in beads).
 """
@@ -24,6 +26,7 @@ import numpy as np
 FRONT_FRACTION = 0.01
 LEAD_WINDOW = 10
 SILENT_FRACTION = 0.2
+PERSIST = 10
 
 
 def total_force_history(u_history: np.ndarray, k: np.ndarray, delta0: np.ndarray | float = 0.0) -> np.ndarray:
@@ -76,10 +79,11 @@ def track(time: np.ndarray, forces: np.ndarray) -> PulseTrack:
         behind = F[j, :lo][::-1]
         loud = np.flatnonzero(behind >= SILENT_FRACTION * lead_f[j])
         silent[j] = int(loud[0]) if len(loud) else lo
-    started = gmax > 0
-    # last sample with the maximum inside the leading window; transition is the next one
-    ok = np.flatnonzero(inside & started)
-    idx = int(ok[-1] + 1) if len(ok) and ok[-1] + 1 < T else -1
+    out = ~inside & (gmax > 0)
+    # first sample from which the maximum stays outside the leading window for PERSIST samples
+    run = np.convolve(out.astype(int), np.ones(PERSIST, int), mode="valid") if T >= PERSIST else np.zeros(0)
+    hits = np.flatnonzero(run == PERSIST)
+    idx = int(hits[0]) if len(hits) else -1
     t_tr = float(time[idx]) if idx >= 0 else float("nan")
     b_tr = int(lead_b[idx]) if idx >= 0 else -1
     return PulseTrack(np.asarray(time), lead_b, lead_f, gbead, gmax, silent, idx, t_tr, b_tr)

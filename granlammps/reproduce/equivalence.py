@@ -1,0 +1,129 @@
+"""``plane-equivalence`` and ``dimer-equivalence``: LAMMPS packings vs their 1D layer chains.
+
+A normal planar impact on a laterally periodic packing: the per-layer mean
+velocity along the propagation direction from LAMMPS against the bead
+velocities of the equivalent chain (granlammps.equivalents) from the chain
+engine, same dt, same duration.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..contact import stiffness
+from ..engines import run_chain_system, run_packing
+from ..equivalents import dimer_parameters, equivalent_chain
+from ..observables import Observables
+from ..packing_scene import PackingScene
+from ..plots import new_figure
+from ..scene import bundled_scene
+from . import Context, Report, register
+
+#: Scene files (inputs/plane-equivalence-<packing>.<mode>.toml) hold sizes, dt and observables.
+PACKINGS = ("hex2d", "fcc", "hcp", "bcc")
+
+
+def _compare(scene: PackingScene, comm, workdir):
+    """Run LAMMPS and the equivalent chain; return (t, v_lammps, v_chain, results, equivalent)."""
+    layers = scene.observables.layer_velocities
+    eq = equivalent_chain(scene)
+    lmp = run_packing(scene, comm=comm, workdir=workdir)
+    chain = run_chain_system(eq.system(), scene.dt, scene.steps,
+                             Observables(every=scene.observables.every, velocity_beads=layers, energy=True),
+                             f"{scene.name}-equivalent-chain")
+    v_l = lmp["layer_velocity"][0] @ scene.packing.propagation
+    return lmp["time"], v_l, chain["velocity"][0], {"lammps": lmp, "chain": chain}, eq
+
+
+def _rel(v_l, v_c) -> float:
+    return float(np.max(np.abs(v_l - v_c)) / np.max(np.abs(v_c)))
+
+
+def _drift(res) -> float:
+    e = res["ke"][0] + res["pe"][0]
+    return float(np.max(np.abs(e - e[0])) / e[0])
+
+
+def _plot(ax, t, v_l, v_c, layers, title, pick):
+    for j in pick:
+        (line,) = ax.plot(t * 1e3, v_c[:, j], lw=1.1, label=f"layer {layers[j]}, chain")
+        ax.plot(t[::8] * 1e3, v_l[::8, j], "o", ms=3, mfc="none", color=line.get_color(),
+                label="LAMMPS layer mean" if j == pick[0] else None)
+    ax.set_xlabel("time t [ms]")
+    ax.set_ylabel("layer velocity along propagation [m/s]")
+    ax.set_title(title)
+    ax.legend(fontsize=6, ncol=2)
+
+
+@register("plane-equivalence")
+def plane_equivalence(ctx: Context) -> Report:
+    values = {k: {} for k in ("max_rel_diff", "n_c", "h_over_2R", "f", "energy_rel_drift", "spheres")}
+    results, fig_data = {}, {}
+    for name in PACKINGS:
+        scene = bundled_scene(f"plane-equivalence-{name}.{ctx.mode}")
+        t, v_l, v_c, res, eq = _compare(scene, ctx.comm, ctx.out / f"lammps-{name}")
+        g = eq.geometry
+        for key, val in (("max_rel_diff", _rel(v_l, v_c)), ("n_c", g.n_c), ("h_over_2R", g.h_bar), ("f", g.f),
+                         ("energy_rel_drift", _drift(res["lammps"])), ("spheres", scene.packing.n)):
+            values[key][name] = val
+        results.update({f"{name}-{k}": r for k, r in res.items()})
+        fig_data[name] = (t, v_l, v_c, scene.observables.layer_velocities)
+    values["bcc_diff_at_0p1_m_per_s"], values["bcc_diff_exponent"] = _amplitude_scaling(ctx, values["max_rel_diff"]["bcc"])
+    fig, axes = new_figure(2, 2, width=5.5)
+    for ax, (name, (t, v_l, v_c, layers)) in zip(axes, fig_data.items()):
+        _plot(ax, t, v_l, v_c, layers, f"{name}: n_c = {values['n_c'][name]}, f = {values['f'][name]:.4f}",
+              list(range(0, len(layers), 2)))
+    fig.tight_layout()
+    thesis = {"f_hex2d": float(np.sqrt(3) * (np.sqrt(3) / 2) ** 1.5), "h_over_2R_hex2d": np.sqrt(3) / 2, "n_c_hex2d": 2}
+    notes = [
+        f"steel R = 5 mm, normal planar impact 1 m/s, {scene.packing.n_layers} layers, dt = {scene.dt} s, "
+        "periodic width 2 cells (inputs/plane-equivalence-*.toml)",
+        "the difference is the small-displacement approximation delta ~ cos(phi) du (4.3): the neglected terms "
+        "are of relative size tan^2(phi) du / R (largest for BCC, tan^2 = 2), and du ~ v^(4/5), so the "
+        "difference should scale as v^0.8: bcc_diff_exponent is that exponent measured between 1 and 0.1 m/s "
+        "(same dt, duration scaled by the wave speed, v^(1/5))",
+    ]
+    return Report(values=values, thesis=thesis, results=results, figures={"plane-equivalence": fig},
+                  engine="lammps+chain", notes=notes)
+
+
+def _amplitude_scaling(ctx: Context, diff_at_1: float) -> tuple[float, float]:
+    """BCC at 0.1 m/s: (max_rel_diff, exponent p of diff ~ v^p between 0.1 and 1 m/s)."""
+    scene = bundled_scene(f"plane-equivalence-bcc.{ctx.mode}")
+    slow = PackingScene(packing=scene.packing, impact=replace(scene.impact, speed=0.1), dt=scene.dt,
+                        steps=int(round(scene.steps * 10**0.2)), observables=scene.observables, name="bcc-slow")
+    _, v_l, v_c, _, _ = _compare(slow, ctx.comm, ctx.out / "lammps-bcc-slow")
+    diff = _rel(v_l, v_c)
+    return diff, float(np.log10(diff_at_1 / diff))
+
+
+@register("dimer-equivalence")
+def dimer_equivalence(ctx: Context) -> Report:
+    scene = bundled_scene(f"dimer-equivalence.{ctx.mode}")
+    pk, layers = scene.packing, scene.observables.layer_velocities
+    t, v_l, v_c, res, eq = _compare(scene, ctx.comm, ctx.out / "lammps")
+    eps, alpha = dimer_parameters(eq)
+    big, small = scene.materials
+    r_b = pk.radii[pk.kinds == 0][0]
+    r_s = pk.radii[pk.kinds == 1][0]
+    k1 = stiffness(big.E, big.nu, r_b, big.E, big.nu, r_b)
+    k2 = stiffness(big.E, big.nu, r_b, small.E, small.nu, r_s)
+    e = small.E / big.E
+    ratio_34 = (2 * e / (1 + e)) * np.sqrt(np.sqrt(2) * (np.sqrt(2) - 1))  # (3.4)
+    values = {
+        "epsilon": eps, "alpha": alpha, "max_rel_diff": _rel(v_l, v_c),
+        "max_rel_diff_heavy": _rel(v_l[:, 0], v_c[:, 0]), "max_rel_diff_light": _rel(v_l[:, 1], v_c[:, 1]),
+        "energy_rel_drift": _drift(res["lammps"]), "layers": pk.n_layers, "spheres": pk.n,
+        "k_sb_over_k_bb": float(k2 / k1),
+    }
+    thesis = {"epsilon": float((r_s / r_b) ** 3 * small.rho / big.rho), "alpha": float(2 ** -0.25 * ratio_34), "k_sb_over_k_bb": float(ratio_34)}
+    fig, axes = new_figure(2, 1, width=5.5)
+    for ax, j, kind in zip(axes, (0, 1), ("heavy", "light")):
+        _plot(ax, t, v_l, v_c, layers, f"{kind} layer {layers[j]}: LAMMPS vs nonlocal dimer chain", [j])
+    fig.suptitle(f"square packing with intruders, planar impact 1 m/s: eps = {eps:.5f}, alpha = {alpha:.4f}")
+    fig.tight_layout()
+    notes = [f"{pk.n_layers} layers (big layers even, intruder layers odd), chain of the same {pk.n_layers} beads; "
+             "the thesis' Fig. 5.2 uses 50", f"dt = {scene.dt} s, R1 = {r_b} m (inputs/dimer-equivalence.*.toml)"]
+    return Report(values=values, thesis=thesis, results=res, figures={"dimer-equivalence": fig},
+                  engine="lammps+chain", notes=notes)

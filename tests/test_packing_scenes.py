@@ -1,0 +1,122 @@
+"""Packing scenes in LAMMPS: impacts, random masses, observables, and the 1D equivalents."""
+import numpy as np
+import pytest
+
+from granlammps import packings
+from granlammps.contact import stiffness
+from granlammps.engines import run, run_packing
+from granlammps.equivalents import dimer_parameters, equivalent_chain
+from granlammps.errors import ScenarioError
+from granlammps.materials import STEEL
+from granlammps.observables import Observables
+from granlammps.packing_scene import Impact, MassRandomness, PackingScene
+from granlammps.scene import bundled_scene
+
+DT = 2.5e-8
+
+
+def _rel(a, b):
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+def _equivalence_diff(pk, speed, duration):
+    layers = tuple(range(0, pk.n_layers, 4))
+    scene = PackingScene.timed(pk, Impact("planar", speed), duration=duration, dt=DT,
+                               observables=Observables(every=40, layer_velocities=layers, energy=True))
+    lmp = run_packing(scene)
+    chain = run(scene, "chain")  # the 1D equivalent chain
+    return _rel(lmp["layer_velocity"][0] @ pk.propagation, chain["velocity"][0]), lmp
+
+
+def test_hexagonal_packing_follows_its_equivalent_chain():
+    diff, lmp = _equivalence_diff(packings.hexagonal_2d(20), 1.0, 2.5e-4)
+    assert diff < 1e-2
+    e = lmp["ke"][0] + lmp["pe"][0]
+    assert np.max(np.abs(e - e[0])) / e[0] < 1e-6
+    # lateral periodicity: a normal impact moves no layer sideways
+    assert np.max(np.abs(lmp["layer_velocity"][0][..., 0])) < 1e-9
+
+
+def test_equivalence_error_is_the_small_displacement_term():
+    """The neglected geometric terms are ~ du/R ~ v^(4/5): 10x slower impact, 10^0.8 smaller difference."""
+    pk = packings.bcc(16)
+    fast, _ = _equivalence_diff(pk, 1.0, 2e-4)
+    slow, _ = _equivalence_diff(pk, 0.1, 2e-4 * 10**0.2)
+    assert np.log10(fast / slow) == pytest.approx(0.8, abs=0.1)
+
+
+def test_dimer_parameters_match_closed_forms():
+    scene = bundled_scene("dimer-equivalence.quick")
+    eps, alpha = dimer_parameters(equivalent_chain(scene))
+    assert eps == pytest.approx((np.sqrt(2) - 1) ** 3, abs=1e-4)
+    ratio_34 = np.sqrt(np.sqrt(2) * (np.sqrt(2) - 1))  # (3.4) for E_s = E_b
+    assert alpha == pytest.approx(2 ** -0.25 * ratio_34, abs=1e-4)
+    r_b = 5e-3
+    k1 = stiffness(STEEL.E, STEEL.nu, r_b, STEEL.E, STEEL.nu, r_b)
+    k2 = stiffness(STEEL.E, STEEL.nu, r_b, STEEL.E, STEEL.nu, (np.sqrt(2) - 1) * r_b)
+    assert k2 / k1 == pytest.approx(ratio_34, rel=1e-12)
+
+
+def test_dimer_chain_has_heavy_heavy_second_neighbours_only():
+    eq = equivalent_chain(bundled_scene("dimer-equivalence.quick"))
+    assert np.all(eq.k_nonlocal[0::2] > 0) and np.all(eq.k_nonlocal[1::2] == 0)  # light beads never touch
+    assert np.allclose(eq.masses[1::2] / eq.masses[0::2][: len(eq.masses[1::2])], (np.sqrt(2) - 1) ** 3)
+
+
+def test_point_impact_energy_and_symmetry():
+    pk = packings.square_intruder_2d(8, mode="point")
+    obs = Observables(every=20, peak_force=True, peak_every=5, energy=True)
+    # the light intruders' contacts are ~2x shorter than big-big ones: half the step keeps
+    # velocity Verlet's O(dt^2) energy error below 1e-6
+    scene = PackingScene.timed(pk, Impact("point", np.sqrt(2)), duration=6e-5, dt=DT / 2, observables=obs)
+    lmp = run_packing(scene)
+    m_big = scene.masses[pk.kinds == 0][0]
+    e = lmp["ke"][0] + lmp["pe"][0]
+    assert e[0] == pytest.approx(4 * 0.5 * m_big * 2.0, rel=1e-12)
+    assert np.max(np.abs(e - e[0])) / e[0] < 1e-6
+    # peak force (3.3) is symmetric under x -> -x and y -> -y about the central intruder
+    pos = np.round(pk.positions[:, :2] / 1e-6).astype(np.int64)
+    index = {tuple(p): i for i, p in enumerate(pos)}
+    mirror = np.array([index[(-x, y)] for x, y in pos])
+    peak = lmp["peak_force"][0]
+    assert peak.max() > 0 and _rel(peak[mirror], peak) < 1e-9
+
+
+def test_random_masses_reach_lammps_through_density():
+    pk = packings.hexagonal_2d(6)
+    obs = Observables(every=1, energy=True)
+    scene = PackingScene.timed(pk, Impact("planar", 1.0), duration=DT, dt=DT, observables=obs,
+                               randomness=MassRandomness(0.5, "uniform"), seed=3)
+    m = scene.masses
+    top = pk.layers == 0
+    assert len(np.unique(m)) == pk.n and np.all(np.abs(m / m.mean() - 1) < 0.5 + 0.5)
+    ke0 = run_packing(scene)["ke"][0, 0]
+    assert ke0 == pytest.approx(0.5 * np.sum(m[top]) * 1.0**2, rel=1e-12)
+    again = PackingScene.timed(pk, Impact("planar", 1.0), duration=DT, dt=DT, randomness=MassRandomness(0.5), seed=3)
+    assert np.array_equal(again.masses, m)
+
+
+def test_contact_classes_equal_under_normal_impact_and_differ_under_oblique():
+    pk = packings.hexagonal_2d(12)
+    peaks = {}
+    for theta in (90.0, 60.0):
+        obs = Observables(every=10, layer_contacts=(0, 5))
+        scene = PackingScene.timed(pk, Impact("planar", 1.0, theta), duration=8e-5, dt=DT, observables=obs)
+        f = run_packing(scene)["layer_contact_force"][0]  # (T, 2 layer pairs, classes I/II)
+        peaks[theta] = f.max(axis=0)
+    np.testing.assert_allclose(peaks[90.0][:, 0], peaks[90.0][:, 1], rtol=1e-9)
+    assert abs(peaks[60.0][0, 0] - peaks[60.0][0, 1]) > 0.05 * peaks[60.0][0].max()
+
+
+def test_refused_packing_inputs():
+    pk = packings.hexagonal_2d(4)
+    with pytest.raises(ScenarioError, match="impact.theta_deg"):
+        Impact("planar", 1.0, 95.0)
+    with pytest.raises(ScenarioError, match="eps"):
+        MassRandomness(1.0)
+    with pytest.raises(ScenarioError, match="observables.layer_velocities"):
+        PackingScene(pk, Impact(), dt=DT, steps=10, observables=Observables(layer_velocities=(9,)))
+    with pytest.raises(ScenarioError, match="impact"):
+        run(PackingScene(pk, Impact("planar", 1.0, 45.0), dt=DT, steps=10), "chain")
+    with pytest.raises(ScenarioError, match="lattice"):
+        packings.make_packing("diamond", n_layers=3)
