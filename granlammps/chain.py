@@ -127,6 +127,7 @@ _JIT_KNOWN_OUTPUTS = frozenset({
     "time", "velocity_beads", "velocity", "contact_index", "contact_force", "ke", "pe",
     "u_history", "v_history", "peak_force", "peak_force_time", "peak_ke",
     "virial",  # sampled by _Recorder.observe at the sample steps, like ke/pe
+    "momentum",
 })
 _PEAK_OUTPUTS = frozenset({"peak_force", "peak_force_time", "peak_ke"})
 KERNELS = ("auto", "numba", "numpy")
@@ -280,6 +281,8 @@ class _Recorder:
             self.out["v_history"] = np.zeros((B, n_samples, N))
         if getattr(obs, "virial", False):
             self.out["virial"] = np.zeros((B, n_samples))
+        if obs.momentum:
+            self.out["momentum"] = np.zeros((B, n_samples))
         if obs.peak_force:
             self.out["peak_force"] = np.zeros((B, N))
             self.out["peak_force_time"] = np.zeros((B, N))
@@ -306,6 +309,8 @@ class _Recorder:
             out["v_history"][:, i] = v
         if "virial" in out:
             out["virial"][:, i] = np.sum(self.s.masses * v * u, axis=1)
+        if "momentum" in out:
+            out["momentum"][:, i] = np.sum(self.s.masses * v, axis=1)
 
     def _peaks(self, step: int, v, forces: _Forces) -> None:
         out = self.out

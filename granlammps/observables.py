@@ -27,6 +27,8 @@ class Observables:
     energy:         ensemble kinetic and potential energy histories [J].
     histories:      displacement and velocity of every bead at every sample
                     (LAMMPS: a dump file read back with MDAnalysis).
+    momentum:       total momentum [kg m/s] at every sample (vector (3,) in
+                    LAMMPS, along the chain in the chain engine).
     layer_velocities: layers (packings) whose mean velocity vector [m/s]
                     is recorded.
     layer_contacts: upper layers l of the layer pairs (l, l+1) whose mean
@@ -47,6 +49,7 @@ class Observables:
     virial: bool = False
     layer_velocities: tuple[int, ...] = ()
     layer_contacts: tuple[int, ...] = ()
+    momentum: bool = False
 
     def __post_init__(self):
         require(int(self.every) == self.every and self.every >= 1, "observables.every", "an integer >= 1 (steps)", self.every)
@@ -91,4 +94,4 @@ class Observables:
     def any(self) -> bool:
         """True if anything at all is requested."""
         return bool(self.velocity_beads or self.layer_velocities or self.needs_contacts or self.peak_ke
-                    or self.histories or self.virial)
+                    or self.histories or self.virial or self.momentum)

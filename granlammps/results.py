@@ -4,7 +4,9 @@ Array names and units (leading axis = realization/batch B, T = samples):
   time (T,) s;  velocity (B, T, nv) m/s of beads ``velocity_beads`` (nv,);
   contact_force (B, T, nc) N of contacts ``contact_index`` (nc,);
   ke, pe (B, T) J;  peak_force, peak_force_time (B, N) N, s;  peak_ke (B, N) J;
-  u_history, v_history (B, T, N) m, m/s.
+  u_history, v_history (B, T, N) m, m/s;  momentum (B, T) kg m/s (chain) or (B, T, 3) (LAMMPS);
+  layer_velocity (B, T, nl, 3) m/s of layers ``layer_velocity_layers``;
+  layer_contact_force (B, T, nlc, 2) N per upper-layer sphere, classes I/II, of ``layer_contact_layers``.
 Only the arrays a scene asked for are present.
 
 HDF5 layout: root attribute ``schema`` = "granlammps.result/1"; one group

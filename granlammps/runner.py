@@ -78,6 +78,8 @@ class _Observer:
             self.out["peak_ke"] = np.zeros((1, n))
         if obs.layer_velocities or obs.layer_contacts:
             self._layer_setup(n_samples)
+        if obs.momentum:
+            self.out["momentum"] = np.zeros((1, n_samples, 3))
 
     def _layer_setup(self, n_samples: int) -> None:
         """Sphere counts per layer and the reference class (I/II) of every possible layer pair."""
@@ -118,7 +120,8 @@ class _Observer:
         peaks = (obs.peak_force or obs.peak_ke) and step % obs.peak_every == 0
         if not (sample or peaks):
             return
-        v = self.velocities() if (obs.velocity_beads or obs.layer_velocities or obs.peak_ke or obs.energy) else None
+        v = self.velocities() if (obs.velocity_beads or obs.layer_velocities or obs.peak_ke or obs.energy
+                                       or obs.momentum) else None
         if obs.needs_contacts:
             pairs, dist, fmag, fxyz = self.contacts()
         if peaks and obs.peak_force:
@@ -150,6 +153,8 @@ class _Observer:
             out["pe"][0, i] = self.comm.allreduce(float(0.4 * np.sum(fmag * np.maximum(overlap, 0.0))))
         if obs.layer_velocities or obs.layer_contacts:
             self._layer_sample(i, v, pairs, fmag)
+        if obs.momentum:
+            out["momentum"][0, i] = self.masses @ v
 
     def _layer_sample(self, i: int, v, pairs, fmag) -> None:
         """Mean velocity of chosen layers; contact force per upper-layer sphere, by class I/II."""

@@ -22,7 +22,7 @@ def _rel(a, b):
 def _equivalence_diff(pk, speed, duration):
     layers = tuple(range(0, pk.n_layers, 4))
     scene = PackingScene.timed(pk, Impact("planar", speed), duration=duration, dt=DT,
-                               observables=Observables(every=40, layer_velocities=layers, energy=True))
+                               observables=Observables(every=40, layer_velocities=layers, energy=True, momentum=True))
     lmp = run_packing(scene)
     chain = run(scene, "chain")  # the 1D equivalent chain
     return _rel(lmp["layer_velocity"][0] @ pk.propagation, chain["velocity"][0]), lmp
@@ -33,6 +33,8 @@ def test_hexagonal_packing_follows_its_equivalent_chain():
     assert diff < 1e-2
     e = lmp["ke"][0] + lmp["pe"][0]
     assert np.max(np.abs(e - e[0])) / e[0] < 1e-6
+    p = lmp["momentum"][0]  # no external force: momentum is conserved to round-off (thesis: 1e-12)
+    assert np.max(np.linalg.norm(p - p[0], axis=1)) / np.linalg.norm(p[0]) < 1e-12
     # lateral periodicity: a normal impact moves no layer sideways
     assert np.max(np.abs(lmp["layer_velocity"][0][..., 0])) < 1e-9
 
