@@ -65,6 +65,12 @@ def fit_order(x, y, floor):
     return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
 
 
+def local_orders(x, y):
+    pts = sorted(zip(x, y), reverse=True)
+    return [float(np.log(y0 / y1) / np.log(x0 / x1)) if y0 > 0 and y1 > 0 else None
+            for (x0, y0), (x1, y1) in zip(pts[:-1], pts[1:])]
+
+
 def wall_at_error(rows, target, key="peak_force_rel_err"):
     """Wall time [s] at error ``target``, interpolated (log-log) on the measured curve; (wall, extrapolated)."""
     pts = sorted((r[key], r["wall_s"]) for r in rows if r[key] > 0)
@@ -121,6 +127,9 @@ def run_problem(eps, ladder, outdir, log):
             "arrival": fit_order(x, [r["arrival_rel_err"] for r in rows], 30 * max(ref_acc["arrival_rel_err"], 1e-14)),
             "energy": fit_order(x, [r["energy_rel_drift"] for r in rows], 1e-13),
             "in": "dt" if name != "dop853" else "1/nfev (work)",
+            # slope between consecutive ladder points (coarse to fine): shows where the order changes
+            "local_peak_force": local_orders(x, [r["peak_force_rel_err"] for r in rows]),
+            "local_energy": local_orders(x, [r["energy_rel_drift"] for r in rows]),
         }
     walls = {name: wall_at_error(rows, TARGET) for name, rows in engines.items()}
     # the chain solver's time at the target: RK4 (the contract's scheme), and its faster scheme there

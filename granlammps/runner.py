@@ -22,6 +22,7 @@ from .errors import LammpsUnavailableError
 from .lammps_io import CONTACT_IDS, CONTACTS, DUMP_FILE, KE, render_deck, write_inputs
 from .observables import Observables
 from .particles import Particles
+from .peaks import RunningPeak
 from .results import Result, provenance
 
 INSTALL_HINT = (
@@ -72,8 +73,9 @@ class _Observer:
             self.out["ke"] = np.zeros((1, n_samples))
             self.out["pe"] = np.zeros((1, n_samples))
         if obs.peak_force:
-            self.out["peak_force"] = np.zeros((1, n))
-            self.out["peak_force_time"] = np.zeros((1, n))
+            # sampled every step: the exact running maximum; sampled every k > 1 steps:
+            # local maxima refined by a parabola through three samples (granlammps.peaks)
+            self.peak = RunningPeak(n, refine=obs.peak_every > 1)
         if obs.peak_ke:
             self.out["peak_ke"] = np.zeros((1, n))
         if obs.layer_velocities or obs.layer_contacts:
@@ -144,7 +146,7 @@ class _Observer:
             lo = pairs.min(axis=1)
             chain = np.abs(pairs[:, 0] - pairs[:, 1]) == 1
             np.add.at(per_contact, lo[chain], fmag[chain])
-            out["contact_force"][0, i] = self.comm.allreduce(per_contact)[list(obs.contact_forces)]
+            out["contact_force"][0, i] = self._sum_ranks(per_contact)[list(obs.contact_forces)]
         if obs.energy:
             from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
 
@@ -173,22 +175,33 @@ class _Observer:
             slot = self.contact_slot[lu[keep]]
             sums = np.zeros((len(obs.layer_contacts), 2))
             np.add.at(sums, (slot, cls), fmag[keep])
-            sums = self.comm.allreduce(sums)
+            sums = self._sum_ranks(sums)
             out["layer_contact_force"][0, i] = sums / self.layer_count[list(obs.layer_contacts)][:, None]
 
     def _peak_force(self, step: int, pairs, fxyz) -> None:
         """Running peak of the total compressive force (3.3) = |(sum_j |F_x|, sum_j |F_y|, sum_j |F_z|)|."""
         n = self.p.n
         absf = np.abs(fxyz)
-        sums = np.zeros((n, 3))
+        sums = np.empty((3, n))
         for d in range(3):
-            sums[:, d] = np.bincount(pairs[:, 0], absf[:, d], n) + np.bincount(pairs[:, 1], absf[:, d], n)
-        sums = self.comm.allreduce(sums)
-        total = np.sqrt(np.sum(sums * sums, axis=1))
-        peak, when = self.out["peak_force"][0], self.out["peak_force_time"][0]
-        new = total > peak
-        peak[new] = total[new]
-        when[new] = step * self.dt
+            sums[d] = np.bincount(pairs[:, 0], absf[:, d], n) + np.bincount(pairs[:, 1], absf[:, d], n)
+        self.peak.update(np.sqrt(np.sum(self._sum_ranks(sums) ** 2, axis=0)), step * self.dt)
+
+    def _sum_ranks(self, arr: np.ndarray) -> np.ndarray:
+        """Element-wise sum of ``arr`` over ranks (buffer Allreduce; no copy on one rank)."""
+        if self.comm.size == 1:
+            return arr
+        from mpi4py import MPI
+
+        self.comm.Allreduce(MPI.IN_PLACE, arr, op=MPI.SUM)
+        return arr
+
+    def arrays(self) -> dict:
+        """The observables collected so far."""
+        if self.obs.peak_force:
+            self.out["peak_force"] = self.peak.value[None].copy()
+            self.out["peak_force_time"] = self.peak.time[None].copy()
+        return self.out
 
 
 def run_lammps(p: Particles, obs: Observables, dt: float, steps: int, name: str, workdir=None, comm=None,
@@ -241,7 +254,7 @@ def _drive(lmp, comm, p, obs, dt, steps, progress) -> dict:
             bar.update(step - bar.n)
     if bar is not None:
         bar.close()
-    return observer.out
+    return observer.arrays()
 
 
 def _progress(steps, progress, comm):

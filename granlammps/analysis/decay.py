@@ -7,7 +7,8 @@ ordered part (F0, K0).  x [m] is the distance from the interface.
 Fit-window rule (stated, not by eye): the fitted range is the random part
 from ``SKIP_START`` beads after the interface (interface transient) to
 ``SKIP_END`` (fraction of the random part) before the free far end (end
-reflection).  Inside it a two-regime model is fitted by segmented least
+reflection), or to the last bead before the first one the pulse has not
+reached (F_m = 0).  Inside it a two-regime model is fitted by segmented least
 squares on ln F: regime I exponential on [x_start, x_b], regime II power law
 on [x_b, x_end], the breakpoint x_b chosen to minimise the total residual
 (each segment keeps at least ``MIN_FRACTION`` of the points and
@@ -110,7 +111,12 @@ def fit_decay(x: np.ndarray, profile: np.ndarray, n_ordered: int) -> DecayFit:
     """Two-regime fit of ``profile`` (N,) against x [m] (N,), by the module's window rule."""
     sl = window(x, n_ordered)
     xs, ys = np.asarray(x[sl], float), np.asarray(profile[sl], float)
-    require(np.all(ys > 0), "profile", "> 0 in the fit window")
+    # beads the pulse never reached within the run (F_m = 0) end the window
+    reached = np.flatnonzero(ys <= 0)
+    if len(reached):
+        xs, ys = xs[: reached[0]], ys[: reached[0]]
+    require(len(xs) >= 2 * MIN_POINTS + 2, "profile", f"> 0 on at least {2 * MIN_POINTS + 2} beads of the fit window",
+            len(xs))
     ly, lx = np.log(ys), np.log(xs)
     n = len(xs)
     m = max(MIN_POINTS, int(MIN_FRACTION * n))
@@ -130,7 +136,8 @@ def fit_decay(x: np.ndarray, profile: np.ndarray, n_ordered: int) -> DecayFit:
                         float("nan"), False)
     alpha, F01 = fit_exponential(xs[: b + 1], ys[: b + 1])
     beta, F02 = fit_power(xs[b:], ys[b:])
-    x0 = transition_distance(alpha, beta, F01, F02) if alpha > 0 and beta > 0 else float("nan")
+    finite = alpha > 0 and beta > 0 and 0 < F01 < np.inf and 0 < F02 < np.inf
+    x0 = transition_distance(alpha, beta, F01, F02) if finite else float("nan")
     return DecayFit(alpha, F01, beta, F02, float(xs[0]), float(xs[b]), float(xs[-1]), x0, True)
 
 
