@@ -1,4 +1,4 @@
-"""Run every benchmark: chain throughput, stability suite, work-precision.
+"""Run every benchmark: chain throughput, stability suite, work-precision, LAMMPS overhead.
 
     python benchmarks/run_all.py [--quick] [--out benchmarks/out]
 
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ["chain_throughput.py", "stability.py", "work_precision.py"]
+SCRIPTS = ["chain_throughput.py", "stability.py", "work_precision.py", "lammps_overhead.py"]
 
 
 def main(argv=None) -> int:
@@ -25,6 +25,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     failed = []
     for script in SCRIPTS:
+        if not (HERE / script).exists():  # a benchmark still being written
+            print(f"== {script}: not present, skipped", flush=True)
+            continue
         cmd = [sys.executable, str(HERE / script), "--out", str(args.out)] + (["--quick"] if args.quick else [])
         print(f"== {' '.join(cmd[1:])}", flush=True)
         t0 = time.perf_counter()

@@ -108,6 +108,16 @@ class PackingScene:
         """Per-sphere mass [kg] (4/3 pi R^3 rho)."""
         return 4.0 / 3.0 * np.pi * self.packing.radii**3 * self.densities
 
+    def fingerprint(self) -> str:
+        """A hash of everything that determines the run (geometry, masses, impact, time, observables)."""
+        import hashlib
+
+        h = hashlib.sha1()
+        for arr in (self.packing.positions, self.packing.radii, self.packing.kinds, self.densities):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        h.update(repr((self.impact, self.dt, self.steps, self.observables, self.materials, self.packing.periodic)).encode())
+        return h.hexdigest()
+
     def to_particles(self) -> Particles:
         """Spheres for LAMMPS, box padded by one diameter in free directions."""
         pk = self.packing

@@ -122,3 +122,21 @@ def test_refused_packing_inputs():
         run(PackingScene(pk, Impact("planar", 1.0, 45.0), dt=DT, steps=10), "chain")
     with pytest.raises(ScenarioError, match="lattice"):
         packings.make_packing("diamond", n_layers=3)
+
+
+def test_reproduction_resumes_from_its_checkpoints(tmp_path, monkeypatch):
+    import json
+
+    from granlammps.reproduce import run_experiment
+
+    first = run_experiment("dimer-equivalence", out=tmp_path)
+    values = (first / "result.json").read_text()
+    assert list((first / "cache").glob("dimer-lammps-*.h5"))
+
+    def no_lammps(*a, **k):
+        raise AssertionError("LAMMPS should not run again: the checkpoint holds its result")
+
+    monkeypatch.setattr("granlammps.reproduce.equivalence.run_packing", no_lammps)
+    again = run_experiment("dimer-equivalence", out=tmp_path)
+    a, b = json.loads(values)["values"], json.loads((again / "result.json").read_text())["values"]
+    assert a == b

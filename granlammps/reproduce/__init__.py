@@ -43,6 +43,26 @@ class Context:
     def rank(self) -> int:
         return 0 if self.comm is None else self.comm.rank
 
+    def cached(self, name: str, compute: Callable[[], "Result"], key: str = "") -> "Result":
+        """A checkpointed sub-run: reloaded from ``out/cache/`` if an earlier (interrupted)
+        run finished the same sub-run (same name, mode, seed, package version and ``key``,
+        a fingerprint of its inputs), else computed and saved atomically (rank 0), so that a
+        long reproduction resumes where it stopped."""
+        import hashlib
+
+        from .. import __version__
+        from ..results import Result
+
+        tag = hashlib.sha1(f"{__version__}|{self.mode}|{self.seed}|{key}".encode()).hexdigest()[:12]
+        path = self.out / "cache" / f"{name}-{tag}.h5"
+        found = path.exists() if self.comm is None else self.comm.bcast(path.exists() if self.rank == 0 else None)
+        if found:
+            return Result.load(path)
+        res = compute()
+        if self.rank == 0:
+            res.save(path)
+        return res
+
 
 @dataclass
 class Report:

@@ -24,11 +24,12 @@ from . import Context, Report, register
 PACKINGS = ("hex2d", "fcc", "hcp", "bcc")
 
 
-def _compare(scene: PackingScene, comm, workdir):
-    """Run LAMMPS and the equivalent chain; return (t, v_lammps, v_chain, results, equivalent)."""
+def _compare(ctx: Context, scene: PackingScene, workdir):
+    """Run LAMMPS (checkpointed) and the equivalent chain; return (t, v_lammps, v_chain, results, equivalent)."""
     layers = scene.observables.layer_velocities
     eq = equivalent_chain(scene)
-    lmp = run_packing(scene, comm=comm, workdir=workdir)
+    lmp = ctx.cached(f"{scene.name}-lammps", lambda: run_packing(scene, comm=ctx.comm, workdir=workdir),
+                     key=scene.fingerprint())
     chain = run_chain_system(eq.system(), scene.dt, scene.steps,
                              Observables(every=scene.observables.every, velocity_beads=layers, energy=True),
                              f"{scene.name}-equivalent-chain")
@@ -62,7 +63,7 @@ def plane_equivalence(ctx: Context) -> Report:
     results, fig_data = {}, {}
     for name in PACKINGS:
         scene = bundled_scene(f"plane-equivalence-{name}.{ctx.mode}")
-        t, v_l, v_c, res, eq = _compare(scene, ctx.comm, ctx.out / f"lammps-{name}")
+        t, v_l, v_c, res, eq = _compare(ctx, scene, ctx.out / f"lammps-{name}")
         g = eq.geometry
         for key, val in (("max_rel_diff", _rel(v_l, v_c)), ("n_c", g.n_c), ("h_over_2R", g.h_bar), ("f", g.f),
                          ("energy_rel_drift", _drift(res["lammps"])), ("spheres", scene.packing.n)):
@@ -93,7 +94,7 @@ def _amplitude_scaling(ctx: Context, diff_at_1: float) -> tuple[float, float]:
     scene = bundled_scene(f"plane-equivalence-bcc.{ctx.mode}")
     slow = PackingScene(packing=scene.packing, impact=replace(scene.impact, speed=0.1), dt=scene.dt,
                         steps=int(round(scene.steps * 10**0.2)), observables=scene.observables, name="bcc-slow")
-    _, v_l, v_c, _, _ = _compare(slow, ctx.comm, ctx.out / "lammps-bcc-slow")
+    _, v_l, v_c, _, _ = _compare(ctx, slow, ctx.out / "lammps-bcc-slow")
     diff = _rel(v_l, v_c)
     return diff, float(np.log10(diff_at_1 / diff))
 
@@ -102,7 +103,7 @@ def _amplitude_scaling(ctx: Context, diff_at_1: float) -> tuple[float, float]:
 def dimer_equivalence(ctx: Context) -> Report:
     scene = bundled_scene(f"dimer-equivalence.{ctx.mode}")
     pk, layers = scene.packing, scene.observables.layer_velocities
-    t, v_l, v_c, res, eq = _compare(scene, ctx.comm, ctx.out / "lammps")
+    t, v_l, v_c, res, eq = _compare(ctx, scene, ctx.out / "lammps")
     eps, alpha = dimer_parameters(eq)
     big, small = scene.materials
     r_b = pk.radii[pk.kinds == 0][0]
