@@ -14,6 +14,7 @@ import contextlib
 import tempfile
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,6 +52,15 @@ def event_steps(steps: int, obs: Observables) -> np.ndarray:
         pts.append(np.arange(0, steps + 1, obs.peak_every))
     pts.append(np.array([0, steps]))
     return np.unique(np.concatenate(pts))
+
+
+class Contacts(NamedTuple):
+    """Contact rows of one rank: atom indices (m, 2) 0-based, distance [m], normal force [N], (fx, fy, fz) [N]."""
+
+    pairs: np.ndarray
+    dist: np.ndarray
+    force: np.ndarray
+    fxyz: np.ndarray
 
 
 class _Observer:
@@ -103,17 +113,17 @@ class _Observer:
         raw = self.lmp.gather_atoms("v", 1, 3)
         return np.ctypeslib.as_array(raw).reshape(self.p.n, 3)
 
-    def contacts(self):
-        """This rank's contact rows: (i, j) 0-based atom indices, dist [m], force [N], (fx, fy, fz)."""
+    def contacts(self) -> Contacts:
+        """This rank's contact rows (``compute pair/local`` + ``property/local``)."""
         from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
         vals = self.lmp.numpy.extract_compute(CONTACTS, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
         ids = self.lmp.numpy.extract_compute(CONTACT_IDS, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
         if vals is None or ids is None or np.size(vals) == 0:
-            return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), np.zeros((0, 3))
+            return Contacts(np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0), np.zeros((0, 3)))
         vals = np.atleast_2d(np.asarray(vals, float))
         pairs = np.atleast_2d(np.asarray(ids)).astype(np.int64) - 1
-        return pairs, vals[:, 0], vals[:, 1], vals[:, 2:5]
+        return Contacts(pairs, vals[:, 0], vals[:, 1], vals[:, 2:5])
 
     # -- observation ----------------------------------------------------
     def observe(self, step: int) -> None:
@@ -122,20 +132,19 @@ class _Observer:
         peaks = (obs.peak_force or obs.peak_ke) and step % obs.peak_every == 0
         if not (sample or peaks):
             return
-        v = self.velocities() if (obs.velocity_beads or obs.layer_velocities or obs.peak_ke or obs.energy
-                                       or obs.momentum) else None
-        if obs.needs_contacts:
-            pairs, dist, fmag, fxyz = self.contacts()
+        needs_v = obs.velocity_beads or obs.layer_velocities or obs.peak_ke or obs.momentum
+        v = self.velocities() if needs_v else None
+        c = self.contacts() if obs.needs_contacts else None
         if peaks and obs.peak_force:
-            self._peak_force(step, pairs, fxyz)
+            self._peak_force(step, c.pairs, c.fxyz)
         if peaks and obs.peak_ke:
             ke = 0.5 * self.masses * np.sum(v * v, axis=1)
             np.maximum(self.out["peak_ke"][0], ke, out=self.out["peak_ke"][0])
         if sample:
-            self._sample(v, pairs if obs.needs_contacts else None, dist if obs.needs_contacts else None,
-                         fmag if obs.needs_contacts else None)
+            self._sample(v, c)
 
-    def _sample(self, v, pairs, dist, fmag) -> None:
+    def _sample(self, v, c: Contacts | None) -> None:
+        pairs, dist, fmag = (c.pairs, c.dist, c.force) if c is not None else (None, None, None)
         obs, out, i = self.obs, self.out, self.i
         self.i += 1
         axis = self.p.axis

@@ -16,6 +16,11 @@ on [x_b, x_end], the breakpoint x_b chosen to minimise the total residual
 accepted only if the segmented model beats one exponential over the whole
 window by the Bayesian information criterion (5 vs 2 parameters); otherwise
 the whole window is regime I and beta is NaN.
+
+Minimum window: a fit whose window, after the cut at the first unreached
+bead, covers less than ``MIN_WINDOW_FRACTION`` of the rule's window (in
+length) is flagged (``DecayFit.complete`` False): the run ended before the
+pulse crossed the chain, and its alpha must not be reported as a decay rate.
 """
 from __future__ import annotations
 
@@ -30,6 +35,8 @@ SKIP_START = 5
 SKIP_END = 0.05
 MIN_FRACTION = 0.05
 MIN_POINTS = 10
+#: shortest accepted fit window, as a fraction of the length of the rule's window
+MIN_WINDOW_FRACTION = 0.9
 
 
 @dataclass(frozen=True)
@@ -39,7 +46,9 @@ class DecayFit:
     alpha [1/m], F01 (profile units) of regime I on [x_start, x_break];
     beta [-], F02 of regime II on [x_break, x_end] (NaN if not accepted);
     x0 [m] from (2.4) with these parameters (NaN without regime II);
-    regime2: whether regime II was accepted (BIC).
+    regime2: whether regime II was accepted (BIC);
+    window_fraction: length of the fitted window / length of the rule's window
+    (< 1 when the window was cut at the first bead the pulse never reached).
     """
 
     alpha: float
@@ -51,9 +60,17 @@ class DecayFit:
     x_end: float
     x0: float
     regime2: bool
+    window_fraction: float = 1.0
+
+    @property
+    def complete(self) -> bool:
+        """The window covers at least ``MIN_WINDOW_FRACTION`` of the rule's window (alpha reportable)."""
+        return self.window_fraction >= MIN_WINDOW_FRACTION
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        d["complete"] = self.complete
+        return d
 
     def curve_I(self, x):
         return self.F01 * np.exp(-self.alpha * np.asarray(x, float))
@@ -111,12 +128,14 @@ def fit_decay(x: np.ndarray, profile: np.ndarray, n_ordered: int) -> DecayFit:
     """Two-regime fit of ``profile`` (N,) against x [m] (N,), by the module's window rule."""
     sl = window(x, n_ordered)
     xs, ys = np.asarray(x[sl], float), np.asarray(profile[sl], float)
+    nominal = float(xs[-1] - xs[0])
     # beads the pulse never reached within the run (F_m = 0) end the window
-    reached = np.flatnonzero(ys <= 0)
-    if len(reached):
-        xs, ys = xs[: reached[0]], ys[: reached[0]]
+    unreached = np.flatnonzero(ys <= 0)
+    if len(unreached):
+        xs, ys = xs[: unreached[0]], ys[: unreached[0]]
     require(len(xs) >= 2 * MIN_POINTS + 2, "profile", f"> 0 on at least {2 * MIN_POINTS + 2} beads of the fit window",
             len(xs))
+    frac = float(xs[-1] - xs[0]) / nominal
     ly, lx = np.log(ys), np.log(xs)
     n = len(xs)
     m = max(MIN_POINTS, int(MIN_FRACTION * n))
@@ -133,12 +152,12 @@ def fit_decay(x: np.ndarray, profile: np.ndarray, n_ordered: int) -> DecayFit:
     if b is None or bic_seg >= bic_one:
         alpha, F01 = fit_exponential(xs, ys)
         return DecayFit(alpha, F01, float("nan"), float("nan"), float(xs[0]), float(xs[-1]), float(xs[-1]),
-                        float("nan"), False)
+                        float("nan"), False, frac)
     alpha, F01 = fit_exponential(xs[: b + 1], ys[: b + 1])
     beta, F02 = fit_power(xs[b:], ys[b:])
     finite = alpha > 0 and beta > 0 and 0 < F01 < np.inf and 0 < F02 < np.inf
     x0 = transition_distance(alpha, beta, F01, F02) if finite else float("nan")
-    return DecayFit(alpha, F01, beta, F02, float(xs[0]), float(xs[b]), float(xs[-1]), x0, True)
+    return DecayFit(alpha, F01, beta, F02, float(xs[0]), float(xs[b]), float(xs[-1]), x0, True, frac)
 
 
 def crossing(fit: DecayFit, x_lo: float, x_hi: float) -> float:

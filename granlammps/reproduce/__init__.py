@@ -21,7 +21,7 @@ from .catalog import ENTRIES
 DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
 _REGISTRY: dict[str, Callable] = {}
 #: Modules that register experiments (imported on first use).
-_MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence")
+_MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence", "plane_waves", "angular", "angular_two_layer")
 MODES = ("quick", "full")
 
 

@@ -11,8 +11,8 @@ from ..observables import Observables
 from ..plots import decay_profiles, new_figure, series
 from ..scene import ChainScene
 from . import Context, Report, register
-from .chain_study import (RULE_NOTE, SIZES, alpha, chains_for, fit_case, fits_dict, mean_beta, run_cases,
-                          transition_bead, with_velocity)
+from .chain_study import (RULE_NOTE, SIZES, TRANSITION_NOTE, alpha, chains_for, fit_case, fits_dict, json_safe,
+                          mean_beta, run_cases, short_window_note, transition_bead, with_velocity)
 
 R0 = 5e-3
 DECAY_F = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform"), (0.8, "uniform"),
@@ -88,7 +88,7 @@ def chain_solitary(ctx: Context) -> Report:
               "ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "total_over_contact": 1.4}
     notes = [f"window beads {w.first}..{w.last}; A_simulated uses the contact-force amplitude (Nesterenko), "
              "A_simulated_total the total force (2.3); width: duration above 1 % of the contact peak x speed"]
-    return Report(values=values, thesis=thesis, results={"ordered": res}, figures={"solitary": fig}, notes=notes)
+    return Report(values=json_safe(values), thesis=thesis, results={"ordered": res}, figures={"solitary": fig}, notes=notes)
 
 
 # ------------------------------------------------------------------ decay
@@ -112,9 +112,8 @@ def chain_decay_force(ctx: Context) -> Report:
     values = {"alpha_F_per_m": {c.chain.key: alpha(c.fit_F) for c in fits},
               "transition_bead": {c.chain.key: transition_bead(c.fit_F, R0) for c in fits},
               "beta_F": mean_beta([c.fit_F for c in fits]), "fits": fits_dict(fits)}
-    notes = [RULE_NOTE, "transition_bead: counted from the interface (1 = first random bead), from x0 of (2.4); "
-             "-1 where no regime II is resolved in the chain"]
-    return Report(values=values, thesis={}, results=_results(fits), figures={"decay_force": fig}, notes=notes)
+    notes = [RULE_NOTE, TRANSITION_NOTE] + short_window_note(fits)
+    return Report(values=json_safe(values), thesis={}, results=_results(fits), figures={"decay_force": fig}, notes=notes)
 
 
 @register("chain-decay-ke")
@@ -124,14 +123,16 @@ def chain_decay_ke(ctx: Context) -> Report:
               "beta_K": mean_beta([c.fit_K for c in fits]),
               "alpha_K_over_alpha_F": {c.chain.key: alpha(c.fit_K) / alpha(c.fit_F) for c in fits},
               "fits": fits_dict(fits)}
-    return Report(values=values, thesis={"alpha_K_over_alpha_F": 5 / 3, "beta_K_over_beta_F": 5 / 3},
-                  results=_results(fits), figures={"decay_ke": fig}, notes=[RULE_NOTE])
+    return Report(values=json_safe(values), thesis={"alpha_K_over_alpha_F": 5 / 3, "beta_K_over_beta_F": 5 / 3},
+                  results=_results(fits), figures={"decay_ke": fig}, notes=[RULE_NOTE] + short_window_note(fits))
 
 
 def eps_c(eps, alphas, small: float = 0.3, top: int = 3) -> float:
     """Critical randomness: where the quadratic a eps^2 fitted to eps <= ``small`` reaches the plateau
     (mean alpha of the ``top`` largest eps)."""
-    e, a = np.asarray(eps), np.asarray(alphas)
+    e, a = np.asarray(eps, float), np.asarray(alphas, float)
+    keep = np.isfinite(a)  # withheld alphas (short fit windows) do not enter
+    e, a = e[keep], a[keep]
     sel = (e > 0) & (e <= small + 1e-9)
     if sel.sum() < 1:
         sel = e == e[e > 0].min()
@@ -173,8 +174,8 @@ def chain_alpha_vs_eps(ctx: Context) -> Report:
     fig.tight_layout()
     notes = [RULE_NOTE, "eps_c: the quadratic a eps^2 fitted to eps <= 0.3 meets the plateau (mean alpha_F of the "
              "three largest eps, uniform); beta_F, beta_K: means over cases with an accepted regime II"]
-    return Report(values=vals, thesis={"alpha_K_over_alpha_F": 5 / 3}, results=_results(allfits),
-                  figures={"alpha_vs_eps": fig}, notes=notes)
+    return Report(values=json_safe(vals), thesis={"alpha_K_over_alpha_F": 5 / 3}, results=_results(allfits),
+                  figures={"alpha_vs_eps": fig}, notes=notes + short_window_note(allfits))
 
 
 @register("chain-force-vs-eps")
@@ -194,7 +195,7 @@ def chain_force_vs_eps(ctx: Context) -> Report:
     notes = ["beads counted from the interface (1 = first random bead)"]
     if ctx.quick:
         notes.append(f"quick: {n_random} random beads, beads 150/550/950 scaled to {list(beads.values())}")
-    return Report(values=vals, results=_results(fits), figures={"force_vs_eps": fig}, notes=notes)
+    return Report(values=json_safe(vals), results=_results(fits), figures={"force_vs_eps": fig}, notes=notes)
 
 
 @register("chain-velocity-scaling")
@@ -223,7 +224,7 @@ def chain_velocity_scaling(ctx: Context) -> Report:
     notes = ["Hertz chains without precompression are scale invariant (u -> a u, t -> a^(-1/4) t): the ratio is "
              "exact; the run length and dt (from the contact duration) scale with V0^(-1/5), so it holds to "
              "round-off in the simulation"]
-    return Report(values=vals, thesis={"ratio_theory": 10**1.2}, figures={"velocity_scaling": fig}, notes=notes,
+    return Report(values=json_safe(vals), thesis={"ratio_theory": 10**1.2}, figures={"velocity_scaling": fig}, notes=notes,
                   results={f"{c.key}-V{c.impact_velocity:g}": r for c, r in zip(slow + fast, r1 + r10)})
 
 
@@ -239,8 +240,22 @@ def _source_report(ctx, prop: str, fig_name: str):
     values = {"alpha_F_per_m": {c.chain.key: alpha(c.fit_F) for c in fits},
               "alpha_F_mass_per_m": {c.chain.key: alpha(c.fit_F) for c in mass},
               "beta_F": mean_beta([c.fit_F for c in fits]),
-              "transition_bead": {c.chain.key: transition_bead(c.fit_F, R0) for c in fits}}
-    return Report(values=values, results=_results(fits), figures={fig_name: fig}, notes=[RULE_NOTE])
+              "transition_bead": {c.chain.key: transition_bead(c.fit_F, R0) for c in fits},
+              "run_lengths_over_ordered_travel": {c.chain.key: _run_lengths(c.chain) for c in fits}}
+    notes = [RULE_NOTE, TRANSITION_NOTE, RUN_NOTE] + short_window_note(fits + mass)
+    return Report(values=json_safe(values), results=_results(fits), figures={fig_name: fig}, notes=notes)
+
+
+RUN_NOTE = ("run length: 1.6 ordered travel times, extended while the pulse front has not reached the far-end bead "
+            "in every realization (front speed and decay measured at the front, V = A F^(1/6); "
+            "granlammps.reproduce.chain_study.needed_duration); run_lengths_over_ordered_travel lists the lengths tried")
+
+
+def _run_lengths(chain) -> list[float]:
+    from .chain_study import ordered_travel_time, run_case
+
+    prov = run_case(chain).provenance
+    return [d / ordered_travel_time(chain) for d in prov.get("run_lengths_s", [])]
 
 
 @register("chain-random-modulus")
@@ -258,13 +273,16 @@ def chain_random_radius(ctx: Context) -> Report:
 @register("chain-alpha-sources")
 def chain_alpha_sources(ctx: Context) -> Report:
     eps = eps_grid(ctx)
-    vals, results = {"eps": [0.0] + eps}, {}
+    vals, results, allfits = {"eps": [0.0] + eps}, {}, []
     for prop in ("mass", "E", "radius"):
         fits, _ = _fits(ctx, [(e, "uniform") for e in eps], prop)
+        allfits += fits
         vals[f"alpha_F_{prop}"] = [0.0] + [alpha(c.fit_F) for c in fits]
         results.update(_results(fits))
     fig, (ax,) = new_figure(1, 1, width=5.5)
     series({p: vals["eps"] for p in ("mass", "E", "radius")}, {p: vals[f"alpha_F_{p}"] for p in ("mass", "E", "radius")},
            ax=ax, xlabel="randomness eps (uniform)", ylabel="decay rate alpha_F [1/m]")
     fig.tight_layout()
-    return Report(values=vals, results=results, figures={"alpha_sources": fig}, notes=[RULE_NOTE])
+    vals["run_lengths_over_ordered_travel"] = {f"{c.chain.prop}-{c.chain.key}": _run_lengths(c.chain) for c in allfits}
+    return Report(values=json_safe(vals), results=results, figures={"alpha_sources": fig},
+                  notes=[RULE_NOTE, RUN_NOTE] + short_window_note(allfits))

@@ -11,7 +11,8 @@ from ..observables import Observables
 from ..plots import new_figure, series
 from ..theory import random_chain as theory
 from . import Context, Report, register
-from .chain_study import (SIZES, Size, chains_for, duration_for, fit_case, ordered_speed, run_case, run_cases)
+from .chain_study import (SIZES, Size, chains_for, duration_for, fit_case, json_safe, ordered_speed, run_case,
+                          run_cases, short_window_note)
 
 R0 = 5e-3
 
@@ -59,15 +60,18 @@ def chain_snapshots(ctx: Context) -> Report:
         "global_max_N": [float(tr.max_force[j]) for j in idx],
         "lead_x_m": [float(x[tr.lead_bead[j]]) for j in idx],
         "silent_region_beads": [int(tr.silent_beads[j]) for j in idx],
-        "transition_time_ms": tr.transition_time * 1e3,
-        "transition_x_m": float(x[tr.transition_bead]) if tr.transition_bead >= 0 else float("nan"),
-        "transition_bead": int(tr.transition_bead - chain.n_ordered + 1) if tr.transition_bead >= 0 else -1,
+        "transition_time_ms": tr.transition_time * 1e3 if tr.transition_index >= 0 else None,
+        "transition_x_m": float(x[tr.transition_bead]) if tr.transition_bead >= 0 else None,
+        "transition_bead": int(tr.transition_bead - chain.n_ordered + 1) if tr.transition_bead >= 0 else None,
     }
     notes = [f"one realization, {chain.n_ordered} ordered + {n_random} random beads; rules of "
              "granlammps.analysis.pulses (lead window 10 beads, front at 1 % of the maximum, silent < 20 %)"]
+    if tr.transition_index < 0:
+        notes.append("transition_*: null, the global maximum never left the leading pulse for "
+                     f"{pulses.PERSIST} consecutive samples within the run")
     if ctx.quick:
         notes.append(f"quick: snapshot times scaled by {scale:.3f} (chain length)")
-    return Report(values=values, results={"snapshots": res}, figures={"snapshots": fig}, notes=notes)
+    return Report(values=json_safe(values), results={"snapshots": res}, figures={"snapshots": fig}, notes=notes)
 
 
 @register("chain-energy-profile")
@@ -101,7 +105,7 @@ def chain_energy_profile(ctx: Context) -> Report:
               "ordered_part_fraction": float(e[:chain.n_ordered].sum()), "leading_pulse_x_m": float(x[lead])}
     notes = ["energy per bead: KE + half of each adjacent contact's PE; one realization, eps = 0.8 uniform mass, "
              "at half the run length"]
-    return Report(values=values, results={"profile": res}, figures={"energy_profile": fig}, notes=notes)
+    return Report(values=json_safe(values), results={"profile": res}, figures={"energy_profile": fig}, notes=notes)
 
 
 # ------------------------------------------------------------------ arrival (2.12-2.15)
@@ -147,7 +151,8 @@ def chain_arrival(ctx: Context) -> Report:
     notes = ["simulated pulse: per bead, the ensemble-mean time of its peak force (t = 0 at the last ordered bead) "
              "and F_m; semi-analytics with the decay fits of the case and A = V_s/F0^(1/6) of the ordered part "
              "(total force, the force the fits use)"]
-    return Report(values=values, results={c.key: run_case(c) for c in chains}, figures={"arrival": fig}, notes=notes)
+    return Report(values=json_safe(values), results={c.key: run_case(c) for c in chains}, figures={"arrival": fig},
+                  notes=notes + short_window_note(fits))
 
 
 # ------------------------------------------------------------------ energetics
@@ -172,7 +177,7 @@ def chain_ensemble_energy(ctx: Context) -> Report:
     ax.legend(fontsize=6, ncol=2), fig.tight_layout()
     values = {"eps": [c.eps for c in chains], "ke_time_mean": [means[f"{c.eps:g}"][0] for c in chains],
               "pe_time_mean": [means[f"{c.eps:g}"][1] for c in chains]}
-    return Report(values=values, thesis={"ke_time_mean_eps0": 5 / 9, "pe_time_mean_eps0": 4 / 9},
+    return Report(values=json_safe(values), thesis={"ke_time_mean_eps0": 5 / 9, "pe_time_mean_eps0": 4 / 9},
                   results={c.key: r for c, r in zip(chains, rs)}, figures={"ensemble_energy": fig},
                   notes=["dotted: PE; k0 = Hertz constant of two mean beads; time means from the impact to the travel "
                          f"time of the ordered wave through the chain ({travel * 1e3:.3g} ms), before the far end matters"])
@@ -201,7 +206,7 @@ def chain_virial_sums(ctx: Context) -> Report:
     notes = [f"M dt = travel time of the ordered wave through {chains[0].n} beads ({travel * 1e3:.3g} ms); "
              "T_sum, V_sum from the sampled KE, PE; identity error: max over realizations of |T+V-MC|/MC and "
              "|T_sum - (2.18)|/MC, G = sum m v u from the chain solver"]
-    return Report(values=values, thesis={"T_sum_norm_eps0": 5 / 9, "V_sum_norm_eps0": 4 / 9},
+    return Report(values=json_safe(values), thesis={"T_sum_norm_eps0": 5 / 9, "V_sum_norm_eps0": 4 / 9},
                   results={c.key: r for c, r in zip(chains, rs)}, figures={"virial_sums": fig}, notes=notes)
 
 

@@ -6,11 +6,18 @@ memo so that reproductions run in one process share their ensembles, and the
 decay fit of a case.  The experiment functions live in
 :mod:`.chain_decay` and :mod:`.chain_dynamics`.
 
-Run length rule: duration = ``DURATION_FACTOR`` x (chain length / ordered
-solitary-wave speed at the impact velocity); the speed is measured on a short
-ordered chain (:func:`ordered_speed`).  Randomness slows the pulse (by up to
-~1.45x at eps = 0.9 over 1000 random beads, measured), so 1.6 lets the
-leading pulse reach the far end in every case.
+Run length rule: a first guess of ``DURATION_FACTOR`` x (chain length /
+ordered solitary-wave speed at the impact velocity) (the speed is measured on
+a short ordered chain, :func:`ordered_speed`; random mass and modulus slow the
+pulse by up to ~1.45x at eps = 0.9 over 1000 random beads, measured, so the
+guess is enough for them).  Random radius slows the pulse much more (beads of
+0.2-1.8 R0), so the run is then checked against the measured pulse front
+(:func:`needed_duration`): if in some realization the far-end bead was never
+compressed (F_m = 0), the run is repeated with the duration at which the
+front, extrapolated from its measured speed and decay, reaches the far end,
+up to ``MAX_EXTENSIONS`` times and at most ``MAX_DURATION_FACTOR`` ordered
+travel times.  A fit whose window is still cut short is flagged
+(:attr:`granlammps.analysis.decay.DecayFit.complete`) and its alpha not reported.
 Time step: the shortest Hertz contact duration of the batch / ``STEPS_PER_CONTACT``.
 """
 from __future__ import annotations
@@ -30,6 +37,10 @@ from ..randomchain import RandomChain, stable_dt
 from ..scene import ChainScene
 
 DURATION_FACTOR = 1.6
+MAX_EXTENSIONS = 3
+MAX_DURATION_FACTOR = 8.0
+#: beads at the front excluded from the front-speed measurement (still rising at the end of the run)
+FRONT_SKIP = 10
 STEPS_PER_CONTACT = 30
 #: sample interval of energy / virial histories [s]
 SAMPLE_S = 2e-6
@@ -55,9 +66,51 @@ def ordered_speed(velocity: float = 1.0, radius: float = 5e-3) -> float:
     return solitary.speed(scene.positions, res["peak_force_time"][0], solitary.Window(20, 60))
 
 
+def ordered_travel_time(chain: RandomChain) -> float:
+    """Time [s] the ordered solitary wave needs to cross the whole chain."""
+    return chain.n * 2 * chain.radius / ordered_speed(chain.impact_velocity, chain.radius)
+
+
 def duration_for(chain: RandomChain) -> float:
-    """Run length [s] by the module's rule."""
-    return DURATION_FACTOR * chain.n * 2 * chain.radius / ordered_speed(chain.impact_velocity, chain.radius)
+    """First-guess run length [s] by the module's rule (``DURATION_FACTOR`` ordered travel times)."""
+    return DURATION_FACTOR * ordered_travel_time(chain)
+
+
+def needed_duration(chain: RandomChain, res, duration: float) -> float | None:
+    """Run length [s] at which the pulse front reaches the far-end bead, or None if it did within ``duration``.
+
+    Per realization whose last bead has F_m = 0: the front is the last bead
+    with F_m > 0; over the random beads behind it (the last 20 % of the reached
+    random part, at least 20 beads, without the ``FRONT_SKIP`` beads at the front,
+    still rising) the peak-force time t(x) gives the front slowness s = dt/dx
+    [s/m] and ln F_m(x) the local decay rate a [1/m].  With V = A F^{1/6}
+    (2.11) and F decaying as e^{-a x} (the faster, regime-I decay: a bound
+    from below on the speed), the time to cover the remaining distance D is
+    s (6/a)(e^{a D/6} - 1) (2.12 inverted).  The answer is the latest
+    realization's arrival time, at least ``duration`` + s D, and at most
+    ``MAX_DURATION_FACTOR`` ordered travel times.
+    """
+    pf, pt, x = np.atleast_2d(res["peak_force"]), np.atleast_2d(res["peak_force_time"]), np.atleast_2d(res["x"])
+    if np.all(pf[:, -1] > 0):
+        return None
+    s_ordered = 1.0 / ordered_speed(chain.impact_velocity, chain.radius)
+    need = 0.0
+    for b in np.flatnonzero(pf[:, -1] <= 0):
+        unreached = np.flatnonzero(pf[b] <= 0)
+        last = int(unreached[0]) - 1
+        hi = max(chain.n_ordered + 1, last - FRONT_SKIP)
+        lo = max(chain.n_ordered, hi - max(20, int(0.2 * (hi - chain.n_ordered))))
+        xs, ts, fs = x[b, lo:hi + 1], pt[b, lo:hi + 1], pf[b, lo:hi + 1]
+        if len(xs) >= 5:
+            slow = max(float(np.polyfit(xs, ts, 1)[0]), s_ordered)
+            a = max(float(-np.polyfit(xs, np.log(fs), 1)[0]), 0.0)
+            t_ref, x_ref = float(ts[-1]), float(xs[-1])
+        else:
+            slow, a, t_ref, x_ref = s_ordered, 0.0, float(pt[b, last]), float(x[b, last])
+        dist = float(x[b, -1] - x_ref)
+        grow = dist if a * dist < 1e-9 else (6.0 / a) * np.expm1(a * dist / 6.0)
+        need = max(need, t_ref + slow * grow, duration + slow * float(x[b, -1] - x[b, last]))
+    return float(min(need, MAX_DURATION_FACTOR * ordered_travel_time(chain)))
 
 
 def case_observables(dt: float, histories_every: int | None = None) -> Observables:
@@ -77,11 +130,38 @@ def run_case(chain: RandomChain, duration: float | None = None, histories_dt: fl
     ``histories_dt`` [s]: also store u, v of every bead every that many seconds
     (for snapshots); otherwise energies and the virial every ``SAMPLE_S``.
     """
-    duration = duration_for(chain) if duration is None else duration
     key = (chain, duration, histories_dt)
     with _LOCK:
         if key in _MEMO:
             return _MEMO[key]
+    if duration is not None:
+        res = _run_once(chain, duration, histories_dt)
+    else:
+        res = run_to_far_end(chain, duration_for(chain), histories_dt)
+    with _LOCK:
+        _MEMO[key] = res
+    return res
+
+
+def run_to_far_end(chain: RandomChain, first_guess: float, histories_dt: float | None = None):
+    """Run ``chain`` for ``first_guess`` [s], extended by :func:`needed_duration` until the pulse front
+    reaches the far-end bead in every realization (module docstring); the durations tried go into the
+    provenance (``run_lengths_s``, ``reached_far_end``)."""
+    tried, duration = [], first_guess
+    while True:
+        res = _run_once(chain, duration, histories_dt)
+        tried.append(duration)
+        need = needed_duration(chain, res, duration)
+        if need is None or len(tried) > MAX_EXTENSIONS or need <= duration * (1 + 1e-9):
+            break
+        duration = need
+    res.provenance["run_lengths_s"] = tried
+    res.provenance["reached_far_end"] = need is None
+    res.provenance["ordered_travel_time_s"] = ordered_travel_time(chain)
+    return res
+
+
+def _run_once(chain: RandomChain, duration: float, histories_dt: float | None):
     system = chain.system()
     dt = stable_dt(system, max(chain.impact_velocity, 1e-6), STEPS_PER_CONTACT)
     steps = int(np.ceil(duration / dt))
@@ -93,8 +173,6 @@ def run_case(chain: RandomChain, duration: float | None = None, histories_dt: fl
     res.arrays["stiffness"] = system.k
     res.arrays["masses"] = system.masses
     res.arrays["x"] = chain.positions()
-    with _LOCK:
-        _MEMO[key] = res
     return res
 
 
@@ -140,7 +218,32 @@ def fit_case(chain: RandomChain, res) -> CaseFit:
 
 
 def alpha(fit: decay.DecayFit | None) -> float:
-    return 0.0 if fit is None else fit.alpha
+    """alpha [1/m] of a fit: 0 for the ordered chain (no fit), NaN (reported as null) when the fit window
+    is shorter than the stated minimum (:attr:`~granlammps.analysis.decay.DecayFit.complete`)."""
+    if fit is None:
+        return 0.0
+    return fit.alpha if fit.complete else float("nan")
+
+
+def short_window_note(fits) -> list[str]:
+    """A note naming the cases whose alpha is withheld because their fit window was cut short."""
+    bad = [f"{c.chain.prop}-{c.chain.key} ({w.window_fraction:.2f})" for c in fits
+           for w in (c.fit_F, c.fit_K) if w is not None and not w.complete]
+    if not bad:
+        return []
+    return [f"alpha reported as null where the fit window (cut at the first bead the pulse never reached) is "
+            f"shorter than {decay.MIN_WINDOW_FRACTION:g} of the rule's window: " + ", ".join(sorted(set(bad)))]
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float replaced by None (JSON null), recursively."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
 
 
 def resolved_regime2(fit) -> bool:
@@ -154,11 +257,24 @@ def mean_beta(fits) -> float:
     return float(np.mean(b)) if b else float("nan")
 
 
-def transition_bead(fit: decay.DecayFit | None, radius: float) -> int:
-    """Bead number counted from the interface (1 = first random bead) at x0 of (2.4); -1 if none."""
-    if fit is None or not np.isfinite(fit.x0):
-        return -1
+def transition_bead(fit: decay.DecayFit | None, radius: float) -> int | None:
+    """Bead number counted from the interface (1 = first random bead) at x0 of (2.4) [radius in m].
+
+    None (JSON null) unless the transition is resolved: regime II resolved
+    (:func:`resolved_regime2`), a complete window, and x0 inside the fit window
+    [x_start, x_end] (a crossing of the two fitted curves outside the data is
+    an extrapolation, not a measured transition).
+    """
+    if fit is None or not fit.complete or not resolved_regime2(fit) or not np.isfinite(fit.x0):
+        return None
+    if not fit.x_start <= fit.x0 <= fit.x_end:
+        return None
     return int(np.floor(fit.x0 / (2 * radius))) + 1
+
+
+TRANSITION_NOTE = ("transition_bead: counted from the interface (1 = first random bead), from x0 of (2.4); null "
+                   "where the transition is not resolved: no regime II covering >= half the fit window, an "
+                   "incomplete window, or x0 outside the fit window")
 
 
 def fits_dict(fits: list[CaseFit]) -> dict:

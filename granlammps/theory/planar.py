@@ -75,10 +75,12 @@ def force_hat(F, E, nu, R):
 def B_hat() -> float:
     """B in the units (4.13): V_hat = B_hat F_hat^{1/6} for the 1D chain (material independent).
 
-    B_hat = (384/(125 pi^3))^{1/6} (4 sqrt2 pi)^{1/2} (3 sqrt2)^{-1/6}.
+    With m = (4/3) pi R^3 rho and K = sqrt2 E sqrt(R) / (3 (1 - nu^2)):
+    B_hat = (384/(125 pi^3))^{1/6} (2 sqrt2 pi)^{1/2} (sqrt2/3)^{1/6}, whose sixth power is
+    384 * 32 / 375 = 4096/125, so B_hat = 4/sqrt5 exactly.
     """
-    return (384.0 / (125.0 * math.pi**3)) ** (1 / 6) * math.sqrt(4 * math.sqrt(2) * math.pi) \
-        * (3 * math.sqrt(2)) ** (-1 / 6)
+    return (384.0 / (125.0 * math.pi**3)) ** (1 / 6) * math.sqrt(2 * math.sqrt(2) * math.pi) \
+        * (math.sqrt(2) / 3) ** (1 / 6)
 
 
 def coefficient(n_c, h_bar) -> float:
@@ -136,7 +138,8 @@ def direction_sequence(theta_deg: float, n_layers: int, tol_deg: float = 1e-6) -
     """
     require(int(n_layers) == n_layers and n_layers >= 1, "n_layers", "an integer >= 1", n_layers)
     out = np.empty(int(n_layers))
-    alpha = float(_theta(theta_deg) * 180 / math.pi)
+    _theta(theta_deg)
+    alpha = float(theta_deg)
     for i in range(int(n_layers)):
         out[i] = alpha
         alpha = 90.0 if abs(90.0 - alpha) <= tol_deg else float(direction_step(alpha))
