@@ -85,6 +85,17 @@ def wall_at_error(rows, target, key="peak_force_rel_err"):
     return float(np.exp(w[i] + slope * (lt - e[i]))), True
 
 
+def timed(fn, *args, quick_s=3.0, repeats=3):
+    """fn(*args) -> (wall, ...); runs shorter than ``quick_s`` are repeated and the best wall time kept
+    (the machine is shared: the minimum is the least disturbed run; results are identical)."""
+    res = fn(*args)
+    if res[0] < quick_s:
+        for _ in range(repeats - 1):
+            again = fn(*args)
+            res = (min(res[0], again[0]),) + tuple(res[1:])
+    return res
+
+
 def run_problem(eps, ladder, outdir, log):
     scene, duration, probes, far = E.problem(N_BEADS, eps)
     if eps == 0:
@@ -107,15 +118,15 @@ def run_problem(eps, ladder, outdir, log):
     engines = {"chain_rk4": [], "chain_verlet": [], "lammps_verlet": [], "dop853": []}
     for scheme in ("rk4", "verlet"):
         for dt in ladder[f"chain_{scheme}"]:
-            wall, funcs, steps = E.run_chain(scene, duration, probes, far, dt, scheme=scheme)
+            wall, funcs, steps = timed(E.run_chain, scene, duration, probes, far, dt, "numba", scheme)
             engines[f"chain_{scheme}"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
             log(f"  chain {scheme:6s} dt={dt:.3g}: {wall:.3f} s  {engines[f'chain_{scheme}'][-1]}")
     for dt in ladder["lammps_verlet"]:
-        wall, funcs, steps = E.run_lammps(scene, duration, probes, far, dt, outdir / "lammps_wp")
+        wall, funcs, steps = timed(E.run_lammps, scene, duration, probes, far, dt, outdir / "lammps_wp")
         engines["lammps_verlet"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
         log(f"  LAMMPS     dt={dt:.3g}: {wall:.3f} s  {engines['lammps_verlet'][-1]}")
     for rtol in tolerances:
-        wall, funcs, nfev = E.run_dop853(scene, duration, probes, far, rtol)
+        wall, funcs, nfev = timed(E.run_dop853, scene, duration, probes, far, rtol)
         engines["dop853"].append({"dt": None, "rtol": rtol, "wall_s": wall, "nfev": nfev, **errors(funcs, ref)})
         log(f"  DOP853   rtol={rtol:.0e}: {wall:.3f} s  {engines['dop853'][-1]}")
     floor = 30 * max(ref_acc["peak_force_rel_err"], 1e-13)
@@ -168,6 +179,7 @@ def plot(result, path):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     keys = [("peak_force_rel_err", "peak force (3 beads)"), ("arrival_rel_err", "arrival time, far end"),
             ("energy_rel_drift", "max energy drift")]
@@ -195,6 +207,7 @@ def plot(result, path):
     ax.loglog(np.array(s["k"][1:]) * s["dt"], s["peak_force_rel_err"][1:], "o-", label="running peak every k steps")
     x = np.array(s["k"][1:]) * s["dt"]
     ax.loglog(x, s["peak_force_rel_err"][-1] * (x / x[-1]) ** 2, "k:", label="slope 2")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("sampling interval k dt [s]")
     ax.set_ylabel("peak-force error vs k = 1")
     ax.set_title(f"sampling error (chain RK4, dt = {s['dt']:.3g} s)")

@@ -38,7 +38,7 @@ def _say(*args) -> None:
 def cmd_demo(args) -> int:
     from .demo import demo
 
-    paths = demo(Path(args.out), comm=_comm())
+    paths = demo(Path(args.out).resolve(), comm=_comm())
     _say(f"figure: {paths['figure']}")
     _say(f"data:   {paths['data']}  (reopen with granlammps.results.load_results)")
     _say(f"LAMMPS deck: {paths['deck']}  (rerun with: lmp -in {paths['deck'].name}, from its folder)")

@@ -20,9 +20,10 @@ Time scales of a chain (or batch of chains) with impact energy E = sum m v0^2 / 
   either engine, so the limit is the Verlet one, 2 / omega_max.
 
 :func:`suggest_dt` is ``SAFETY_FRACTION * t_c``.  The fraction comes from
-benchmarks/work_precision.py (see benchmarks/README.md): at 1 m/s on an
-ordered steel chain it gives a peak-force error below 1e-5 with RK4 and about
-1e-4 with velocity Verlet.  :func:`check_dt` refuses a dt above the stability
+benchmarks/work_precision.py (see benchmarks/README.md): on the ordered
+1000-bead steel chain at 1 m/s, dt = 0.01 t_c = 2.9e-7 s gives peak-force and
+energy errors of ~4e-7 and ~1e-6 with RK4, ~4e-5 and ~6e-5 with velocity
+Verlet (LAMMPS).  :func:`check_dt` refuses a dt above the stability
 limit and warns above the accuracy fraction.
 """
 from __future__ import annotations

@@ -9,6 +9,7 @@ from granlammps.analysis import decay
 from granlammps.randomchain import RandomChain
 from granlammps.reproduce import run_experiment
 from granlammps.reproduce.chain_decay import solitary_run, solitary_values
+from granlammps.reproduce import chain_study
 from granlammps.reproduce.chain_study import fit_case, run_case
 
 
@@ -68,9 +69,49 @@ def test_transition_from_lambert_w_is_the_crossing_of_the_fits(strong):
     assert f.x0 == pytest.approx(f.x_break, rel=0.1)
 
 
+def test_run_length_extends_until_the_pulse_reaches_the_far_end():
+    """Random radius (eps = 0.8: beads 0.2-1.8 R0) slows the pulse: a first guess that is too short is
+    extended from the measured front (speed and decay) until the far-end bead is compressed in every
+    realization; the extended run is not wasteful: it ends within 1.3x the latest far-end peak time."""
+    c = RandomChain(n_ordered=20, n_random=150, prop="radius", eps=0.8, n_realizations=2, seed=12345)
+    travel = chain_study.ordered_travel_time(c)
+    res = chain_study.run_to_far_end(c, 0.6 * travel)
+    tried = res.provenance["run_lengths_s"]
+    assert res.provenance["reached_far_end"] and np.all(res["peak_force"][:, -1] > 0)
+    assert len(tried) >= 2 and tried[-1] > tried[0]
+    assert chain_study.needed_duration(c, res, tried[-1]) is None
+    assert tried[-1] < 1.3 * res["peak_force_time"][:, -1].max()
+    # the fit of the extended run uses the whole window
+    fc = fit_case(c, res)
+    assert fc.fit_F.complete and fc.fit_F.x_end == pytest.approx(fc.x[decay.window(fc.x, c.n_ordered)][-1])
+
+
+def _fit(**kw):
+    base = dict(alpha=1.0, F01=1.0, beta=0.8, F02=0.1, x_start=0.05, x_break=1.0, x_end=3.0, x0=1.2,
+                regime2=True, window_fraction=1.0)
+    base.update(kw)
+    return decay.DecayFit(**base)
+
+
+def test_transition_bead_is_null_unless_resolved():
+    R = 5e-3
+    assert chain_study.transition_bead(_fit(), R) == int(1.2 / (2 * R)) + 1
+    assert chain_study.transition_bead(_fit(x_break=2.5), R) is None  # regime II < half the window
+    assert chain_study.transition_bead(_fit(regime2=False), R) is None
+    assert chain_study.transition_bead(_fit(x0=4.3), R) is None  # crossing beyond the data
+    assert chain_study.transition_bead(_fit(x0=float("nan")), R) is None
+    assert chain_study.transition_bead(_fit(window_fraction=0.5), R) is None
+    assert chain_study.alpha(_fit(window_fraction=0.5)) != chain_study.alpha(_fit(window_fraction=0.5))  # NaN
+    assert chain_study.json_safe({"a": [float("nan"), 1.0]}) == {"a": [None, 1.0]}
+
+
+def _transitions_ok(v, n_random=300):
+    return all(b is None or 1 <= b <= n_random for b in v["transition_bead"].values())
+
+
 QUICK_CHECKS = {
     "chain-solitary": lambda v: abs(v["ke_mean_fraction"] - 5 / 9) < 0.01,
-    "chain-decay-force": lambda v: v["alpha_F_per_m"]["0.5U"] > v["alpha_F_per_m"]["0.1U"] > 0,
+    "chain-decay-force": lambda v: v["alpha_F_per_m"]["0.5U"] > v["alpha_F_per_m"]["0.1U"] > 0 and _transitions_ok(v),
     "chain-decay-ke": lambda v: all(abs(r / (5 / 3) - 1) < 0.1 for r in v["alpha_K_over_alpha_F"].values()),
     "chain-alpha-vs-eps": lambda v: v["alpha_F_uniform"][1] < v["alpha_F_uniform"][2] and 0 < v["eps_c"] < 1,
     "chain-velocity-scaling": lambda v: abs(v["ratio_mean"] / 10**1.2 - 1) < 1e-6,
@@ -80,9 +121,11 @@ QUICK_CHECKS = {
     "chain-snapshots": lambda v: v["lead_force_N"][0] > v["lead_force_N"][-2],
     "chain-energy-profile": lambda v: abs(v["total_fraction"] - 1) < 1e-4,
     "chain-ensemble-energy": lambda v: abs(v["ke_time_mean"][0] - 5 / 9) < 0.03,
-    "chain-random-modulus": lambda v: all(math.isfinite(a) for a in v["alpha_F_per_m"].values()),
-    "chain-random-radius": lambda v: all(a > 0 for a in v["alpha_F_per_m"].values()),
-    "chain-alpha-sources": lambda v: len(v["alpha_F_E"]) == len(v["eps"]),
+    "chain-random-modulus": lambda v: all(a is not None and math.isfinite(a) for a in v["alpha_F_per_m"].values()),
+    "chain-random-radius": lambda v: all(a is not None and a > 0 for a in v["alpha_F_per_m"].values())
+    and _transitions_ok(v),
+    "chain-alpha-sources": lambda v: all(len(v[f"alpha_F_{p}"]) == len(v["eps"]) and None not in v[f"alpha_F_{p}"]
+                                         for p in ("mass", "E", "radius")),
 }
 
 

@@ -39,6 +39,24 @@ def test_segmented_fit_recovers_synthetic_regimes():
     assert decay.crossing(fit, 0.5, 7.0) == pytest.approx(fit.x0, rel=1e-9)
 
 
+def test_window_cut_short_by_an_unreached_pulse_is_flagged():
+    """Beads with F_m = 0 (never reached) end the window; below MIN_WINDOW_FRACTION of the rule's
+    window the fit is flagged incomplete (its alpha must not be reported), above it not."""
+    x = (np.arange(600) - 100 + 0.5) * 0.01
+    y = np.exp(-0.5 * np.maximum(x, 0))
+    full = decay.fit_decay(x, y, 100)
+    assert full.complete and full.window_fraction == pytest.approx(1.0)
+    cut = y.copy()
+    cut[400:] = 0.0  # pulse stopped at bead 400: window 105..399 of the rule's 105..574
+    short = decay.fit_decay(x, cut, 100)
+    assert short.window_fraction == pytest.approx((x[399] - x[105]) / (x[574] - x[105]))
+    assert not short.complete and not short.as_dict()["complete"]
+    assert short.alpha == pytest.approx(0.5, rel=1e-9)  # the number is there, but flagged
+    nearly = y.copy()
+    nearly[560:] = 0.0
+    assert decay.fit_decay(x, nearly, 100).complete
+
+
 def test_pure_exponential_has_no_regime_two():
     x = (np.arange(500) - 50 + 0.5) * 0.01
     rng = np.random.default_rng(0)
@@ -82,6 +100,25 @@ def test_pulse_tracking_finds_transition_and_silent_region():
     assert abs(tr.transition_index - j_true) <= 1
     assert tr.lead_bead[50] == int(round(20 + 75))
     assert tr.silent_beads[50] > 50  # big gap between the pulse at 95 and the scatter near 28
+
+
+def test_pulse_reaching_the_far_end_is_no_transition():
+    """A strong pulse that runs into the far end while the scatter behind it stays weaker: the end
+    beads keep a small residual force (the free end flies off), the global maximum is then behind the
+    front, but that is no transition."""
+    N, T = 200, 200
+    time = np.arange(T) * 1e-5
+    beads = np.arange(N)
+    F = np.zeros((T, N))
+    for j in range(T):
+        centre = 20 + 1.5 * j
+        if centre < N:
+            F[j] += 100.0 * np.exp(-0.5 * ((beads - centre) / 1.5) ** 2)
+        else:
+            F[j, -3:] += 5.0  # residual compression of the last beads
+        F[j] += 20.0 * np.exp(-0.5 * ((beads - 0.3 * (20 + 1.5 * j)) / 3.0) ** 2) * (j > 10)
+    tr = pulses.track(time, F)
+    assert tr.transition_index == -1 and tr.transition_bead == -1 and np.isnan(tr.transition_time)
 
 
 def test_virial_sums_closed_form_on_exact_identity():

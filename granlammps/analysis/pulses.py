@@ -13,7 +13,10 @@ Result's ``u_history``.  Rules (stated, not by eye):
   the leading window for ``PERSIST`` consecutive samples (the pulse has
   fallen below the scatter behind it; later the faster, stronger scatter may
   catch up with the weak leading pulse again); its time and the leading
-  pulse's bead then;
+  pulse's bead then.  Only samples before the front first comes within
+  ``END_BEADS`` of the far end count: a pulse reaching the free end is
+  reflected and leaves the window, which is no change of regime (no transition
+  found in that time: index -1, the reproductions report null);
 * silent region: the beads directly behind the leading window whose force
   stays below ``SILENT_FRACTION`` of the leading amplitude (length in beads).
 """
@@ -27,6 +30,7 @@ FRONT_FRACTION = 0.01
 LEAD_WINDOW = 10
 SILENT_FRACTION = 0.2
 PERSIST = 10
+END_BEADS = 2 * LEAD_WINDOW
 
 
 def total_force_history(u_history: np.ndarray, k: np.ndarray, delta0: np.ndarray | float = 0.0) -> np.ndarray:
@@ -79,7 +83,8 @@ def track(time: np.ndarray, forces: np.ndarray) -> PulseTrack:
         behind = F[j, :lo][::-1]
         loud = np.flatnonzero(behind >= SILENT_FRACTION * lead_f[j])
         silent[j] = int(loud[0]) if len(loud) else lo
-    out = ~inside & (gmax > 0)
+    before_end = np.cumsum(front >= N - 1 - END_BEADS) == 0
+    out = ~inside & (gmax > 0) & before_end
     # first sample from which the maximum stays outside the leading window for PERSIST samples
     run = np.convolve(out.astype(int), np.ones(PERSIST, int), mode="valid") if T >= PERSIST else np.zeros(0)
     hits = np.flatnonzero(run == PERSIST)

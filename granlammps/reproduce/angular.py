@@ -33,7 +33,7 @@ OBLIQUE_DURATION = 1.6
 CONTACT_PAIRS = (0, 5, 10, 14)
 EQUAL_TOL = 0.05
 ALPHA_ONSET = 0.01
-JUMP = 0.02
+DROP, ACCEL, MIN_LEN = 0.8, 1.25, 3
 
 
 def _drift_values(runs) -> dict:
@@ -64,32 +64,40 @@ def equal_from(peak_I, peak_II, tol: float = EQUAL_TOL) -> int:
     return int(bad[-1] + 1) if bad.size else 0
 
 
-def shear_regimes(peaks, jump: float = JUMP) -> dict:
-    """Regimes of the peak x-velocity against layer (Figs. 4.5, 4.6), by a fixed rule.
+def shear_regimes(peaks, drop: float = DROP, accel: float = ACCEL, min_len: int = MIN_LEN) -> dict:
+    """Regimes of the peak x-velocity p_l against layer l (Figs. 4.5, 4.6), by a fixed rule.
 
     rho_l = p_{l+1}/p_l; rho_ref = median(rho_1..rho_3) (layer 0's peak is the
     imposed velocity, not a pulse); threshold = (1 + rho_ref)/2.
-    * R1 (exponential): layers 1 .. e, e the last layer before rho first exceeds the threshold.
-    * Linear regimes: from e + 1 on, a new regime starts at layer l + 1 whenever
-      rho_l - rho_{l-1} > ``jump`` (the decay slows abruptly: a slower secondary wave);
-    * the analysed range ends before the first layer, past R1, where rho falls below the
-      threshold again (the secondary waves have not reached it within the run).
+    * R1 (exponential): layers 1 .. e, e the first layer with rho_e > threshold.
+    * Linear regimes from layer e + 1, with slopes D_l = p_{l+1} - p_l: a new regime
+      starts at layer l when |D_l| < ``drop`` |D_{l-1}| (the decay slows abruptly:
+      a slower secondary wave takes over); a start less than ``min_len`` layers
+      after the previous one replaces it (a transition spread over two layers);
+    * the analysed range ends at the first layer l with D_l >= 0 or
+      |D_l| > ``accel`` |D_{l-1}| (the decay speeds up again: the secondary waves
+      have not reached that depth within the run).
     Returns {"r1": (1, e), "starts": [first layer of each linear regime], "end": last layer}.
     """
     p = np.asarray(peaks, float)
-    rho = p[1:] / p[:-1]
+    rho = p[1:] / np.where(p[:-1] > 0, p[:-1], np.inf)
     ref = float(np.median(rho[1:4]))
     thr = 0.5 * (1.0 + ref)
     above = np.flatnonzero(rho[1:] > thr) + 1
     if above.size == 0:
         return {"r1": (1, len(p) - 1), "starts": [], "end": len(p) - 1, "rho_ref": ref}
     e = int(above[0])
-    below = np.flatnonzero(rho[e:] < thr)
-    end = int(e + below[0]) if below.size else len(p) - 1
-    starts = [e + 1]
-    for l in range(e + 1, end):
-        if rho[l] - rho[l - 1] > jump:
-            starts.append(l + 1)
+    d = np.diff(p)
+    starts, end = [e + 1], len(p) - 1
+    for l in range(e + 2, len(d)):
+        if d[l] >= 0 or abs(d[l]) > accel * abs(d[l - 1]):
+            end = l
+            break
+        if abs(d[l]) < drop * abs(d[l - 1]):
+            if l - starts[-1] < min_len:
+                starts[-1] = l
+            else:
+                starts.append(l)
     return {"r1": (1, e), "starts": starts, "end": end, "rho_ref": ref}
 
 

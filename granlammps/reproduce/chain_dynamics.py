@@ -68,7 +68,7 @@ def chain_snapshots(ctx: Context) -> Report:
              "granlammps.analysis.pulses (lead window 10 beads, front at 1 % of the maximum, silent < 20 %)"]
     if tr.transition_index < 0:
         notes.append("transition_*: null, the global maximum never left the leading pulse for "
-                     f"{pulses.PERSIST} consecutive samples within the run")
+                     f"{pulses.PERSIST} consecutive samples before the front reached the last {pulses.END_BEADS} beads")
     if ctx.quick:
         notes.append(f"quick: snapshot times scaled by {scale:.3f} (chain length)")
     return Report(values=json_safe(values), results={"snapshots": res}, figures={"snapshots": fig}, notes=notes)

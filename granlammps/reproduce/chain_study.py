@@ -82,10 +82,12 @@ def needed_duration(chain: RandomChain, res, duration: float) -> float | None:
     Per realization whose last bead has F_m = 0: the front is the last bead
     with F_m > 0; over the random beads behind it (the last 20 % of the reached
     random part, at least 20 beads, without the ``FRONT_SKIP`` beads at the front,
-    still rising) the peak-force time t(x) gives the front slowness s = dt/dx
-    [s/m] and ln F_m(x) the local decay rate a [1/m].  With V = A F^{1/6}
-    (2.11) and F decaying as e^{-a x} (the faster, regime-I decay: a bound
-    from below on the speed), the time to cover the remaining distance D is
+    still rising) ln F_m(x) gives the local decay rate a [1/m] and the peak-force
+    time t(x) the mean slowness dt/dx [s/m] of the stretch, carried from its
+    midpoint to its end with s ~ F^{-1/6} ~ e^{a x/6} (2.11): the front
+    slowness s.  With V = A F^{1/6} (2.11) and F decaying on as e^{-a x} (the
+    faster, regime-I decay: a bound from below on the speed), the time to
+    cover the remaining distance D is
     s (6/a)(e^{a D/6} - 1) (2.12 inverted).  The answer is the latest
     realization's arrival time, at least ``duration`` + s D, and at most
     ``MAX_DURATION_FACTOR`` ordered travel times.
@@ -102,9 +104,12 @@ def needed_duration(chain: RandomChain, res, duration: float) -> float | None:
         lo = max(chain.n_ordered, hi - max(20, int(0.2 * (hi - chain.n_ordered))))
         xs, ts, fs = x[b, lo:hi + 1], pt[b, lo:hi + 1], pf[b, lo:hi + 1]
         if len(xs) >= 5:
-            slow = max(float(np.polyfit(xs, ts, 1)[0]), s_ordered)
             a = max(float(-np.polyfit(xs, np.log(fs), 1)[0]), 0.0)
-            t_ref, x_ref = float(ts[-1]), float(xs[-1])
+            # the regression slope is the mean slowness of the stretch, i.e. that at its midpoint;
+            # with s(x) ~ F^(-1/6) ~ e^(a x/6) it is carried to the stretch's end
+            x_ref = float(xs[-1])
+            slow = max(float(np.polyfit(xs, ts, 1)[0]), s_ordered) * np.exp(a * (x_ref - float(np.mean(xs))) / 6.0)
+            t_ref = float(ts[-1])
         else:
             slow, a, t_ref, x_ref = s_ordered, 0.0, float(pt[b, last]), float(x[b, last])
         dist = float(x[b, -1] - x_ref)
@@ -274,7 +279,7 @@ def transition_bead(fit: decay.DecayFit | None, radius: float) -> int | None:
 
 TRANSITION_NOTE = ("transition_bead: counted from the interface (1 = first random bead), from x0 of (2.4); null "
                    "where the transition is not resolved: no regime II covering >= half the fit window, an "
-                   "incomplete window, or x0 outside the fit window")
+                   "incomplete window, no crossing of the two fitted curves, or x0 outside the fit window")
 
 
 def fits_dict(fits: list[CaseFit]) -> dict:
