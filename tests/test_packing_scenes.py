@@ -131,7 +131,7 @@ def test_reproduction_resumes_from_its_checkpoints(tmp_path, monkeypatch):
 
     first = run_experiment("dimer-equivalence", out=tmp_path)
     values = (first / "result.json").read_text()
-    assert list((first / "cache").glob("dimer-lammps-*.h5"))
+    assert list((tmp_path / "cache").glob("dimer-lammps-*.h5"))
 
     def no_lammps(*a, **k):
         raise AssertionError("LAMMPS should not run again: the checkpoint holds its result")

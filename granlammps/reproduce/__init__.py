@@ -44,17 +44,18 @@ class Context:
         return 0 if self.comm is None else self.comm.rank
 
     def cached(self, name: str, compute: Callable[[], "Result"], key: str = "") -> "Result":
-        """A checkpointed sub-run: reloaded from ``out/cache/`` if an earlier (interrupted)
-        run finished the same sub-run (same name, mode, seed, package version and ``key``,
-        a fingerprint of its inputs), else computed and saved atomically (rank 0), so that a
-        long reproduction resumes where it stopped."""
+        """A checkpointed sub-run: reloaded from ``<out>/cache/`` (shared by the experiments
+        written to the same ``--out``) if an earlier, possibly interrupted, run finished the
+        same sub-run (same name, mode, seed, package version and ``key``, a fingerprint of its
+        inputs), else computed and saved atomically (rank 0).  A long reproduction thus
+        resumes where it stopped, and experiments sharing runs compute them once."""
         import hashlib
 
         from .. import __version__
         from ..results import Result
 
         tag = hashlib.sha1(f"{__version__}|{self.mode}|{self.seed}|{key}".encode()).hexdigest()[:12]
-        path = self.out / "cache" / f"{name}-{tag}.h5"
+        path = self.out.parent / "cache" / f"{name}-{tag}.h5"
         found = path.exists() if self.comm is None else self.comm.bcast(path.exists() if self.rank == 0 else None)
         if found:
             return Result.load(path)

@@ -50,7 +50,9 @@ class LammpsTwoLayer:
                           momentum=True)
         scene = PackingScene.timed(pk, Impact("planar", speed, theta), 1.3 * t_sep, self.cfg["dt"],
                                    observables=obs, name=f"two-layer-{len(self.runs)}")
-        res = run_packing(scene, comm=self.ctx.comm, workdir=self.ctx.out / f"lammps-two-layer-{len(self.runs)}")
+        workdir = self.ctx.out / f"lammps-two-layer-{len(self.runs)}"
+        res = self.ctx.cached(f"two-layer-{len(self.runs)}", key=scene.fingerprint(),
+                              compute=lambda: run_packing(scene, comm=self.ctx.comm, workdir=workdir))
         self.runs.append(res)
         lv = res["layer_velocity"][0]
         du = (lv[:, 0, 0] - lv[:, 1, 0]) / self.vs

@@ -113,7 +113,8 @@ def packing_run(ctx: Context, name: str, packing, speed: float, theta_deg: float
         normal = PackingScene(packing=packing, impact=Impact("planar", speed, 90.0), dt=dt, steps=1, observables=obs)
         duration = packing_duration(normal)
     scene = PackingScene.timed(packing, scene.impact, duration, dt, observables=obs, name=scene.name)
-    res = run_packing(scene, comm=ctx.comm, workdir=ctx.out / f"lammps-{name}{tag}-{speed:g}-{theta_deg:g}")
+    workdir = ctx.out / f"lammps-{name}{tag}-{speed:g}-{theta_deg:g}"
+    res = ctx.cached(scene.name, lambda: run_packing(scene, comm=ctx.comm, workdir=workdir), key=scene.fingerprint())
     fr = front(res["time"], per_contact_force(res, g.n_c), np.arange(packing.n_layers - 1) * g.h)
     return Run(fr, res, *drifts(res))
 
