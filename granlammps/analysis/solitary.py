@@ -57,3 +57,28 @@ def width_beads(force_history: np.ndarray, time: np.ndarray, wave_speed: float, 
     above = np.flatnonzero(f > 0.01 * f.max())
     duration = time[above[-1]] - time[above[0]]
     return float(duration * wave_speed / spacing)
+
+
+def summary(scene, res, w: Window) -> dict:
+    """Solitary-wave numbers of an ordered-chain run (first realization) in window ``w``.
+
+    ``res`` needs contact_force (contacts inside ``w``), peak_force(_time), ke, pe.
+    F0_N: mean peak total force (2.3) [N]; contact_force_N: mean contact-force amplitude [N];
+    speed [m/s]; A = speed / F^{1/6} with either force; width in diameters; KE/PE time means
+    over the impact energy between the peak times at the window's ends.
+    """
+    from .. import contact
+
+    x = scene.positions
+    spd = speed(x, res["peak_force_time"][0], w)
+    f_contact = float(np.mean(res["contact_force"][0].max(axis=0)))
+    f_total = amplitude(res["peak_force"][0], w)
+    t0, t1 = res["peak_force_time"][0][[w.first, w.last]]
+    ke, pe = energy_means(res["time"], res["ke"][0], res["pe"][0], t0, t1, scene.impact_energy)
+    j = len(res["contact_index"]) // 2
+    width = width_beads(res["contact_force"][0][:, j], res["time"], spd, 2 * scene.radii[0])
+    a_theory = contact.nesterenko_A(scene.E[0], scene.nu[0], scene.radii[0], scene.densities[0])
+    return {"F0_N": f_total, "contact_force_N": f_contact, "speed_m_per_s": spd,
+            "A_simulated": spd / f_contact ** (1 / 6), "A_simulated_total": spd / f_total ** (1 / 6),
+            "A_theory": float(a_theory), "width_diameters": width, "ke_mean_fraction": ke, "pe_mean_fraction": pe}
+

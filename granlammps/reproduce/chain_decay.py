@@ -51,18 +51,7 @@ def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: floa
 
 
 def solitary_values(scene, res, w) -> dict:
-    x = scene.positions
-    speed = solitary.speed(x, res["peak_force_time"][0], w)
-    f_contact = float(np.mean(res["contact_force"][0].max(axis=0)))
-    F0 = solitary.amplitude(res["peak_force"][0], w)
-    t0, t1 = res["peak_force_time"][0][[w.first, w.last]]
-    ke, pe = solitary.energy_means(res["time"], res["ke"][0], res["pe"][0], t0, t1, scene.impact_energy)
-    j = len(res["contact_index"]) // 2
-    width = solitary.width_beads(res["contact_force"][0][:, j], res["time"], speed, 2 * scene.radii[0])
-    return {"F0_N": F0, "contact_force_N": f_contact, "speed_m_per_s": speed,
-            "A_simulated": speed / f_contact ** (1 / 6), "A_simulated_total": speed / F0 ** (1 / 6),
-            "A_theory": float(contact.nesterenko_A(STEEL.E, STEEL.nu, scene.radii[0], STEEL.rho)),
-            "width_diameters": width, "ke_mean_fraction": ke, "pe_mean_fraction": pe}
+    return solitary.summary(scene, res, w)
 
 
 @register("chain-solitary")

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import contact
 from ..analysis import solitary
 from ..engines import run
 from ..materials import STEEL
@@ -12,11 +11,12 @@ from ..plots import energy_error, new_figure, peak_force_profile, velocity_histo
 from ..scene import ChainScene
 from . import Context, Report, register
 
-#: (beads, duration [s], dt [s]) per mode.  dt = 2.5e-8 s is t_contact/1200:
+#: (beads, duration [s], dt [s]) per mode; the duration lets the wave (~670 m/s) pass the
+#: end of the analysis window (80 % of the chain) before it reaches the free end.  dt = 2.5e-8 s is t_contact/1200:
 #: velocity Verlet's energy error scales as dt^2 (7.5e-6 at 1e-7 s, 4.8e-7
 #: at 2.5e-8 s, measured), so this is the step at which LAMMPS conserves
 #: energy to better than 1e-6.
-SIZES = {"quick": (100, 1.2e-3, 2.5e-8), "full": (300, 3.6e-3, 1.25e-8)}
+SIZES = {"quick": (100, 1.4e-3, 2.5e-8), "full": (300, 4.2e-3, 1.25e-8)}
 SAMPLE_INTERVAL_S = 1e-6
 
 
@@ -45,29 +45,24 @@ def crosscheck_chain(ctx: Context) -> Report:
     lmp = run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps")
     v_c, v_l = chain["velocity"][0], lmp["velocity"][0]
     w = solitary.Window.default(n)
-    x = scene.positions
-    speed = solitary.speed(x, chain["peak_force_time"][0], w)
-    f_contact = float(np.mean(chain["contact_force"][0].max(axis=0)))
-    f_total = solitary.amplitude(chain["peak_force"][0], w)
-    t0, t1 = chain["peak_force_time"][0][[w.first, w.last]]
-    ke_frac, pe_frac = solitary.energy_means(chain["time"], chain["ke"][0], chain["pe"][0], t0, t1, scene.impact_energy)
-    a_theory = contact.nesterenko_A(STEEL.E, STEEL.nu, 5e-3, STEEL.rho)
+    wave = solitary.summary(scene, chain, w)
     values = {
         "max_rel_velocity_diff": float(np.max(np.abs(v_l - v_c)) / np.max(np.abs(v_c))),
         "energy_rel_drift_lammps": _drift(lmp),
         "energy_rel_drift_chain": _drift(chain),
-        "ke_mean_fraction": ke_frac,
-        "pe_mean_fraction": pe_frac,
-        "solitary_speed_m_per_s": speed,
-        "solitary_force_N": f_contact,
-        "solitary_total_force_N": f_total,
-        "A_simulated": speed / f_contact ** (1 / 6),
-        "A_theory": float(a_theory),
-        "max_rel_peak_force_diff": float(np.max(np.abs(lmp["peak_force"][0] - chain["peak_force"][0])[w.first:w.last + 1]) / f_total),
+        "ke_mean_fraction": wave["ke_mean_fraction"],
+        "pe_mean_fraction": wave["pe_mean_fraction"],
+        "solitary_speed_m_per_s": wave["speed_m_per_s"],
+        "solitary_force_N": wave["contact_force_N"],
+        "solitary_total_force_N": wave["F0_N"],
+        "A_simulated": wave["A_simulated"],
+        "A_theory": wave["A_theory"],
+        "max_rel_peak_force_diff": float(np.max(np.abs(lmp["peak_force"][0] - chain["peak_force"][0])[w.first:w.last + 1])
+                                         / wave["F0_N"]),
         "n_beads": n, "dt_s": dt, "recorded_beads": len(scene.observables.velocity_beads),
         "lammps_ranks": lmp.provenance["ranks"],
     }
-    thesis = {"ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "A": float(a_theory)}
+    thesis = {"ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "A": wave["A_theory"]}
     notes = [
         "solitary_force_N is the contact-force amplitude (Nesterenko's F_m); solitary_total_force_N is the total force (2.3)",
         f"fit window: beads {w.first}..{w.last}; energy means between the peak times at those beads",
