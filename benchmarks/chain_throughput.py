@@ -31,7 +31,7 @@ from granlammps.scene import ChainScene  # noqa: E402
 
 GOAL = 5e7
 CASES = {"1x1000": (1, 1000), "1x20000": (1, 20000), "256x520": (256, 520)}
-WORK = {"quick": 4e8, "full": 2e9}  # bead-steps per timed run of the compiled path
+WORK = {"quick": 2e8, "full": 2e9}  # bead-steps per timed run of the compiled path
 
 
 def batch(n_chains: int, n_beads: int) -> tuple[ChainSystem, float]:

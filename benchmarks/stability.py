@@ -14,6 +14,7 @@ warned about (above the accuracy fraction) or accepted.  Cases:
 * impact-10, impact-100: ordered steel chain struck at 10 and 100 m/s
 * mass-eps0.99:    uniform random mass, eps = 0.99 (masses down to 1 % of m0)
 * ordered-1e6:     ordered chain, 1e6 RK4 steps (1e5 in --quick)
+* precompressed-1e6: the same, precompressed (delta0 = 1 um) and held by end loads
 * eps-1.0, dt-above-limit: refused inputs (the message names the limit)
 
 Writes out/stability.json: a list of {case, outcome, energy_rel_drift, dt, steps, ...}.
@@ -76,7 +77,13 @@ def cases(quick: bool):
     long_steps = 100_000 if quick else 1_000_000
     sc = ChainScene.uniform(100, radius=R, impact_velocity=1.0, duration=1e-3)
     out.append(("ordered-1e6" if not quick else "ordered-1e5", sc.to_system(), long_steps * timestep.suggest_dt(sc),
-                f"{long_steps} steps of an ordered chain (free ends: reflections, then beads leave)"))
+                f"{long_steps} steps of an ordered chain (free ends: reflections, then the end beads leave)"))
+    # held together by its end loads, a precompressed chain stays together (contacts keep working) for the whole
+    # run: the pulse reflects back and forth, the long-run test that free ends cannot give
+    sc = ChainScene.uniform(100, radius=R, impact_velocity=1.0, duration=1e-3, precompression=1e-6)
+    name = "precompressed-1e6" if not quick else "precompressed-1e5"
+    out.append((name, sc.to_system(), long_steps * timestep.suggest_dt(sc),
+                f"{long_steps} steps, delta0 = 1 um, end loads: waves bounce between the ends throughout"))
     return out
 
 
