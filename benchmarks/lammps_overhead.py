@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     subprocess.run([str(bin_dir / "lmp"), "-in", "in.sq2d.lmp", "-log", "none", "-screen", "none"],
                    cwd=work / "a", check=True)
     wall_b = time.perf_counter() - t0
-    c = _run(n, steps, Observables(peak_force=True, peak_every=PEAK_EVERY, every=steps), work / "c")
+    c = _run(n, steps, Observables(peak_force=True, peak_every=PEAK_EVERY, peak_refine=True, every=steps), work / "c")
     d = _run(n, steps, Observables(peak_force=True, peak_every=1, every=steps), work / "d")
     proc = subprocess.run([str(bin_dir / "mpirun"), "-np", "2", sys.executable, __file__, "--worker", str(n),
                            str(steps), str(work / "e")], capture_output=True, text=True, check=True)

@@ -25,6 +25,8 @@ def run_chain(scene: ChainScene, progress=None) -> Result:
 def run_chain_system(system: ChainSystem, dt: float, steps: int, observables: Observables, name: str,
                      seed=None, progress=None, **extra) -> Result:
     """The RK4 solver on a (batched) :class:`ChainSystem`; ``extra`` goes into the provenance."""
+    require(not observables.peak_refine, "observables.peak_refine", "false for the chain engine, which tracks "
+            "peaks inside its loop cheaply: use peak_every = 1 there")
     t0 = time.perf_counter()
     arrays = rk4(system, dt, steps, observables, progress=progress)
     wall = time.perf_counter() - t0

@@ -21,6 +21,9 @@ class Observables:
     velocity_beads: bead indices whose velocity history [m/s] is recorded.
     contact_forces: contact indices c (contact between bead c and c+1) whose
                     force history [N] is recorded.
+    peak_refine:    refine each sampled local maximum of the peak force by a
+                    parabola through three samples (granlammps.peaks; LAMMPS
+                    engine, for peak_every > 1 on large packings).
     peak_force:     peak over time of the total compressive force per bead
                     (2.3)/(3.3) [N], and the time of that peak [s].
     peak_ke:        peak over time of the kinetic energy per bead [J].
@@ -50,6 +53,7 @@ class Observables:
     layer_velocities: tuple[int, ...] = ()
     layer_contacts: tuple[int, ...] = ()
     momentum: bool = False
+    peak_refine: bool = False
 
     def __post_init__(self):
         require(int(self.every) == self.every and self.every >= 1, "observables.every", "an integer >= 1 (steps)", self.every)

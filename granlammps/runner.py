@@ -83,9 +83,9 @@ class _Observer:
             self.out["ke"] = np.zeros((1, n_samples))
             self.out["pe"] = np.zeros((1, n_samples))
         if obs.peak_force:
-            # sampled every step: the exact running maximum; sampled every k > 1 steps:
-            # local maxima refined by a parabola through three samples (granlammps.peaks)
-            self.peak = RunningPeak(n, refine=obs.peak_every > 1)
+            # the running maximum of the samples; with peak_refine, each sampled local
+            # maximum refined by a parabola through three samples (granlammps.peaks)
+            self.peak = RunningPeak(n, refine=obs.peak_refine)
         if obs.peak_ke:
             self.out["peak_ke"] = np.zeros((1, n))
         if obs.layer_velocities or obs.layer_contacts:

@@ -23,8 +23,10 @@ def test_lammps_agrees_with_chain_solver():
     obs = Observables(every=40, velocity_beads=tuple(range(0, 40, 3)), contact_forces=(10, 20), peak_force=True,
                       peak_every=40, energy=True)
     scene = ChainScene.uniform(40, duration=5e-4, dt=2.5e-8, observables=obs)
-    lmp = run(scene, "lammps")  # peaks sampled every 40 steps, refined by a parabola (granlammps.peaks)
-    chain = run(replace(scene, observables=replace(obs, peak_every=1)), "chain")  # exact per-step peaks
+    # LAMMPS: peaks sampled every 40 steps, refined by a parabola (granlammps.peaks);
+    # chain: exact per-step peaks
+    lmp = run(replace(scene, observables=replace(obs, peak_refine=True)), "lammps")
+    chain = run(replace(scene, observables=replace(obs, peak_every=1)), "chain")
     # both engines' errors at dt = t_contact/1200 are ~1e-5 (velocity Verlet, O(dt^2))
     assert _rel_diff(lmp["velocity"], chain["velocity"]) < 1e-3
     assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 1e-3

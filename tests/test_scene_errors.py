@@ -93,3 +93,11 @@ def test_cli_prints_one_line_and_exits_2(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "chain.radius_m" in lines[0] and "> 0 m" in lines[0]
     assert "Traceback" not in proc.stderr
+
+
+def test_chain_engine_refuses_peak_refinement():
+    from granlammps.engines import run
+
+    scene = ChainScene.uniform(5, duration=1e-6, dt=1e-7, observables=Observables(peak_force=True, peak_refine=True))
+    with pytest.raises(ScenarioError, match="observables.peak_refine.*peak_every = 1"):
+        run(scene, "chain")
