@@ -11,7 +11,7 @@ from ..observables import Observables
 from ..plots import decay_profiles, new_figure, series
 from ..scene import ChainScene
 from . import Context, Report, register
-from .chain_study import (RULE_NOTE, SIZES, TRANSITION_NOTE, alpha, chains_for, fit_case, fits_dict, json_safe,
+from .chain_study import (DURATION_FACTOR, RULE_NOTE, SIZES, TRANSITION_NOTE, alpha, chains_for, fit_case, fits_dict, json_safe,
                           mean_beta, run_cases, short_window_note, transition_bead, with_velocity)
 
 R0 = 5e-3
@@ -235,7 +235,7 @@ def _source_report(ctx, prop: str, fig_name: str):
     return Report(values=json_safe(values), results=_results(fits), figures={fig_name: fig}, notes=notes)
 
 
-RUN_NOTE = ("run length: 1.6 ordered travel times, extended while the pulse front has not reached the far-end bead "
+RUN_NOTE = (f"run length: {DURATION_FACTOR:g} ordered travel times, extended while the pulse front has not reached the far-end bead "
             "in every realization (front speed and decay measured at the front, V = A F^(1/6); "
             "granlammps.reproduce.chain_study.needed_duration); run_lengths_over_ordered_travel lists the lengths tried")
 
