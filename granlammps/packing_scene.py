@@ -7,7 +7,7 @@ child per realization), and the impact's initial velocities.  SI units.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -84,11 +84,22 @@ class PackingScene:
         self.observables.check_layers(self.packing.n_layers)
 
     @classmethod
-    def timed(cls, packing: Packing, impact: Impact, duration: float, dt: float, **kw) -> "PackingScene":
-        """A scene running for ``duration`` [s] with step ``dt`` [s]."""
+    def timed(cls, packing: Packing, impact: Impact, duration: float, dt: float | None = None, **kw) -> "PackingScene":
+        """A scene running for ``duration`` [s] with step ``dt`` [s].
+
+        dt defaults to :func:`granlammps.timestep.suggest_dt`; a given dt above the
+        stability limit is refused, one above the accuracy fraction warns.
+        """
+        from .timestep import check_dt, suggest_dt
+
         require(duration > 0, "time.duration_s", "> 0 s", duration)
-        require(dt > 0, "time.dt_s", "> 0 s", dt)
-        return cls(packing=packing, impact=impact, dt=dt, steps=max(1, int(round(duration / dt))), **kw)
+        probe = cls(packing=packing, impact=impact, dt=1.0, steps=1, **kw)
+        if dt is None:
+            dt = suggest_dt(probe)
+        else:
+            require(dt > 0, "time.dt_s", "> 0 s", dt)
+            check_dt(probe, dt)
+        return replace(probe, dt=dt, steps=max(1, int(round(duration / dt))))
 
     def _kind_values(self, attr: str) -> np.ndarray:
         return np.array([getattr(m, attr) for m in self.materials])[self.packing.kinds]
@@ -176,10 +187,9 @@ def packing_scene_from_dict(data: dict) -> PackingScene:
     materials = (material(mats.get("big", "steel")), material(mats.get("intruder", mats.get("big", "steel"))))
     rnd = _table(data, "randomness", required=False)
     t = _table(data, "time")
-    for key in ("duration_s", "dt_s"):
-        require(key in t, f"time.{key}", "given (required field, > 0 s)")
+    require("duration_s" in t, "time.duration_s", "given (required field, > 0 s)")
     return PackingScene.timed(
-        packing, impact, duration=float(t["duration_s"]), dt=float(t["dt_s"]),
+        packing, impact, duration=float(t["duration_s"]), dt=None if "dt_s" not in t else float(t["dt_s"]),
         observables=Observables.from_dict(data.get("observables", {})), materials=materials,
         randomness=MassRandomness(float(rnd.get("eps", 0.0)), rnd.get("dist", "uniform")),
         seed=int(data.get("seed", 12345)), name=str(data.get("name", lattice)),

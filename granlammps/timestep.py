@@ -57,8 +57,34 @@ def _arrays(obj):
     return m, pairs, energy
 
 
+def _packing_contacts(scene):
+    """Per contact of a packing scene: (i, j, k [N/m^1.5], mu [kg]) and the energy bound E [J].
+
+    E is the largest kinetic energy one sphere gets from the impact: the energy
+    a pulse carries along one column of a laterally periodic packing, and an
+    upper bound of any pair's relative kinetic energy mu v_rel^2 / 2 until
+    several struck spheres converge on one contact (point impact: two).
+    """
+    pk = scene.packing
+    i, j, _ = pk.contacts()
+    mats = scene.materials
+    E = np.array([m.E for m in mats])[pk.kinds]
+    nu = np.array([m.nu for m in mats])[pk.kinds]
+    k = contact.stiffness(E[i], nu[i], pk.radii[i], E[j], nu[j], pk.radii[j])
+    m = scene.masses
+    v = scene.impact.velocities(pk)
+    energy = max(float(np.max(0.5 * m * np.sum(v * v, axis=1))), 0.5 * float(m.max()) * 1e-12)
+    if scene.impact.kind == "point":
+        energy *= 2.0
+    return i, j, k, contact.effective_mass(m[i], m[j]), m, energy
+
+
 def contact_time(obj) -> float:
-    """Shortest Hertz contact time [s] in a :class:`~granlammps.scene.ChainScene` or :class:`~granlammps.chain.ChainSystem`."""
+    """Shortest Hertz contact time [s] in a :class:`~granlammps.scene.ChainScene`, a
+    :class:`~granlammps.chain.ChainSystem` or a :class:`~granlammps.packing_scene.PackingScene`."""
+    if hasattr(obj, "packing"):
+        i, j, k, mu, _, energy = _packing_contacts(obj)
+        return float(np.min(contact.contact_duration(k, mu, np.sqrt(2.0 * energy / mu))))
     m, pairs, energy = _arrays(obj)
     t = np.inf
     for k, _, gap in pairs:
@@ -72,6 +98,11 @@ def contact_time(obj) -> float:
 
 def max_frequency(obj) -> float:
     """Bound omega_max [rad/s] on the linearised frequencies (module docstring)."""
+    if hasattr(obj, "packing"):
+        i, j, k, _, m, energy = _packing_contacts(obj)
+        k_lin = 1.5 * k * np.sqrt((energy / (0.4 * k)) ** 0.4)
+        load = np.bincount(i, k_lin, len(m)) + np.bincount(j, k_lin, len(m))
+        return float(np.sqrt(np.max(2.0 * load / m)))
     m, pairs, energy = _arrays(obj)
     B, N = m.shape
     load = np.zeros((B, N))

@@ -140,3 +140,24 @@ def test_reproduction_resumes_from_its_checkpoints(tmp_path, monkeypatch):
     again = run_experiment("dimer-equivalence", out=tmp_path)
     a, b = json.loads(values)["values"], json.loads((again / "result.json").read_text())["values"]
     assert a == b
+
+
+def test_packing_time_step_from_physics():
+    import warnings
+
+    from granlammps import contact, timestep
+
+    pk = packings.hexagonal_2d(6)
+    scene = PackingScene.timed(pk, Impact("planar", 1.0), duration=1e-5)  # dt from physics
+    m = scene.masses[0]
+    k = stiffness(STEEL.E, STEEL.nu, 5e-3, STEEL.E, STEEL.nu, 5e-3)
+    # equal spheres struck at v: the fastest pair closes at sqrt(2) v, as in the ordered chain
+    t_c = contact.contact_duration(k, m / 2, np.sqrt(2.0))
+    assert timestep.contact_time(scene) == pytest.approx(t_c, rel=1e-12)
+    assert scene.dt == pytest.approx(timestep.SAFETY_FRACTION * t_c, rel=1e-12)
+    with pytest.raises(ScenarioError, match="time.dt_s.*stability limit"):
+        PackingScene.timed(pk, Impact("planar", 1.0), duration=1e-5, dt=20 * t_c)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        PackingScene.timed(pk, Impact("planar", 1.0), duration=1e-5, dt=0.05 * t_c)
+    assert any(issubclass(w.category, timestep.TimeStepWarning) for w in caught)
