@@ -36,7 +36,9 @@ class Observables:
                     is recorded.
     layer_contacts: upper layers l of the layer pairs (l, l+1) whose mean
                     contact force [N] is recorded, split by contact class
-                    I (lower sphere at -x or straight below) and II (at +x).
+                    I (lower sphere at -x or straight below) and II (at +x),
+                    as the sum over the pair's contacts of each class divided
+                    by the number of spheres in layer l.
     virial:         virial G(t) = sum_i m_i v_i u_i [J s] at every sample
                     (u from the reference state; chain engine only).
     """

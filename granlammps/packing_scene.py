@@ -81,7 +81,12 @@ class PackingScene:
         n_kinds = int(self.packing.kinds.max()) + 1
         require(len(self.materials) >= n_kinds, "materials", f"one Material per sphere kind ({n_kinds})", len(self.materials))
         require(self.realization >= 0, "realization", ">= 0", self.realization)
-        self.observables.check_layers(self.packing.n_layers)
+        obs = self.observables
+        obs.check_layers(self.packing.n_layers)
+        require(not obs.contact_forces, "observables.contact_forces", "empty for a packing (chain contacts; "
+                "use observables.layer_contacts)", obs.contact_forces)
+        for i in obs.velocity_beads:
+            require(0 <= i < self.packing.n, "observables.velocity_beads", f"sphere indices in [0, {self.packing.n - 1}]", i)
 
     @classmethod
     def timed(cls, packing: Packing, impact: Impact, duration: float, dt: float | None = None, **kw) -> "PackingScene":

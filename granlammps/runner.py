@@ -94,7 +94,7 @@ class _Observer:
             self.out["momentum"] = np.zeros((1, n_samples, 3))
 
     def _layer_setup(self, n_samples: int) -> None:
-        """Sphere counts per layer and the reference class (I/II) of every possible layer pair."""
+        """Sphere counts per layer, output arrays, and the slot of each recorded layer pair."""
         p, obs = self.p, self.obs
         self.layer_count = np.bincount(p.layers)
         if obs.layer_velocities:
