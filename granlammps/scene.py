@@ -127,12 +127,7 @@ class ChainScene:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "ChainScene":
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise ScenarioError(f"scene file {path}: cannot be read ({exc})") from exc
-        return _scene_from_dict(data)
+        return _scene_from_dict(_read_toml(path))
 
     # ---------------------------------------------------------------- derived
     @property
@@ -229,14 +224,18 @@ def _scene_from_dict(data: dict) -> ChainScene:
     return scene.with_duration(float(t["duration_s"]), t.get("dt_s"))
 
 
+def _read_toml(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError(f"scene file {path}: cannot be read ({exc})") from exc
+
+
 def load_scene(path: str | Path):
     """A scene file: ``[chain]`` gives a :class:`ChainScene`, ``[packing]`` a
     :class:`~granlammps.packing_scene.PackingScene`."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ScenarioError(f"scene file {path}: cannot be read ({exc})") from exc
+    data = _read_toml(path)
     if "packing" in data:
         from .packing_scene import packing_scene_from_dict
 
