@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..analysis.wavefront import leading_peaks
 from ..contact import stiffness
 from ..engines import run_chain_system, run_packing
 from ..equivalents import dimer_parameters, equivalent_chain
@@ -41,6 +42,24 @@ def _rel(v_l, v_c) -> float:
     return float(np.max(np.abs(v_l - v_c)) / np.max(np.abs(v_c)))
 
 
+def _pulse_diffs(t, v_l, v_c, layers) -> tuple[float, float]:
+    """(relative speed difference, max relative peak difference) of the leading pulse, LAMMPS vs chain.
+
+    The velocity difference grows with depth because a small speed offset shifts the
+    arrival times; these two numbers do not.  Layers used: from the third recorded one
+    (the wave has formed) to the last whose pulse is complete (peak above half the
+    impact-layer maximum, before the end of the run).
+    """
+    tl, pl = leading_peaks(t, v_l)
+    tc, pc = leading_peaks(t, v_c)
+    depth = np.asarray(layers, float)
+    use = (np.arange(len(layers)) >= 2) & (pc > 0.5 * pc[2:].max()) & (tc < 0.95 * t[-1])
+    if use.sum() < 2:
+        return float("nan"), float("nan")
+    s_l, s_c = np.polyfit(tl[use], depth[use], 1)[0], np.polyfit(tc[use], depth[use], 1)[0]
+    return float(s_l / s_c - 1.0), float(np.max(np.abs(pl[use] / pc[use] - 1.0)))
+
+
 def _drift(res) -> float:
     e = res["ke"][0] + res["pe"][0]
     return float(np.max(np.abs(e - e[0])) / e[0])
@@ -59,13 +78,16 @@ def _plot(ax, t, v_l, v_c, layers, title, pick):
 
 @register("plane-equivalence")
 def plane_equivalence(ctx: Context) -> Report:
-    values = {k: {} for k in ("max_rel_diff", "n_c", "h_over_2R", "f", "energy_rel_drift", "spheres")}
+    values = {k: {} for k in ("max_rel_diff", "speed_rel_diff", "peak_rel_diff", "n_c", "h_over_2R", "f",
+                              "energy_rel_drift", "spheres")}
     results, fig_data = {}, {}
     for name in PACKINGS:
         scene = bundled_scene(f"plane-equivalence-{name}.{ctx.mode}")
         t, v_l, v_c, res, eq = _compare(ctx, scene, ctx.out / f"lammps-{name}")
         g = eq.geometry
-        for key, val in (("max_rel_diff", _rel(v_l, v_c)), ("n_c", g.n_c), ("h_over_2R", g.h_bar), ("f", g.f),
+        speed_diff, peak_diff = _pulse_diffs(t, v_l, v_c, scene.observables.layer_velocities)
+        for key, val in (("max_rel_diff", _rel(v_l, v_c)), ("speed_rel_diff", speed_diff),
+                         ("peak_rel_diff", peak_diff), ("n_c", g.n_c), ("h_over_2R", g.h_bar), ("f", g.f),
                          ("energy_rel_drift", _drift(res["lammps"])), ("spheres", scene.packing.n)):
             values[key][name] = val
         results.update({f"{name}-{k}": r for k, r in res.items()})
@@ -84,6 +106,8 @@ def plane_equivalence(ctx: Context) -> Report:
         "are of relative size tan^2(phi) du / R (largest for BCC, tan^2 = 2), and du ~ v^(4/5), so the "
         "difference should scale as v^0.8: bcc_diff_exponent is that exponent measured between 1 and 0.1 m/s "
         "(same dt, duration scaled by the wave speed, v^(1/5))",
+        "max_rel_diff grows with the depth the wave travels (a speed offset, speed_rel_diff, shifts the "
+        "arrival times); peak_rel_diff, the leading pulse's peak velocity, does not",
     ]
     return Report(values=values, thesis=thesis, results=results, figures={"plane-equivalence": fig},
                   engine="lammps+chain", notes=notes)
