@@ -46,11 +46,18 @@ def load_lammps():
 
 
 def event_steps(steps: int, obs: Observables) -> np.ndarray:
-    """Steps at which the runner must stop LAMMPS to observe (always includes 0 and ``steps``)."""
-    pts = [np.arange(0, steps + 1, obs.every)]
+    """Steps at which the runner must stop LAMMPS to observe (always 0 and ``steps``).
+
+    Only observables read from Python stop the run: histories come from a dump
+    that LAMMPS writes itself, and a scene with nothing to read runs in one go.
+    """
+    pts = [np.array([0, steps])]
+    sampled = obs.velocity_beads or obs.layer_velocities or obs.contact_forces or obs.layer_contacts \
+        or obs.energy or obs.momentum
+    if sampled:
+        pts.append(np.arange(0, steps + 1, obs.every))
     if obs.peak_force or obs.peak_ke:
         pts.append(np.arange(0, steps + 1, obs.peak_every))
-    pts.append(np.array([0, steps]))
     return np.unique(np.concatenate(pts))
 
 

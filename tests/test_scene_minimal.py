@@ -71,7 +71,9 @@ def test_chain_engine_returns_and_stores_only_what_was_asked(name, kernel):
 
 
 def test_lammps_runner_stops_only_where_an_observable_needs_it():
-    # peaks every 5 steps: the runner stops every 5; without peaks: only at the samples (every 10)
-    assert list(event_steps(40, Observables(every=10))) == [0, 10, 20, 30, 40]
+    # nothing to read from Python: one run; peaks every 5 steps: the runner stops every 5;
+    # without peaks: only at the samples (every 10); histories come from a dump, no stops
+    assert list(event_steps(40, Observables(every=10))) == [0, 40]
+    assert list(event_steps(40, Observables(every=10, histories=True))) == [0, 40]
     assert list(event_steps(40, Observables(every=10, peak_force=True, peak_every=5))) == list(range(0, 41, 5))
     assert list(event_steps(25, Observables(every=10, velocity_beads=(1,)))) == [0, 10, 20, 25]
