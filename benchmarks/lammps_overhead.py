@@ -11,7 +11,8 @@ All in one run of this script, so the ratios share the machine's state.
 
 Writes <out>/lammps_overhead.json: ratio_vs_bare_lmp (throughput of (a) over
 (b)), peak_tracking_overhead ((c)/(a) - 1), peak_tracking_rel_err (max over
-spheres of |F_c - F_d| / max F_d, spheres with F_d above 1 % of the maximum),
+spheres of |F_c - F_d| / max F_d, spheres with F_d above 1 % of the maximum;
+``_unrefined``: the same for the plain maximum of the samples every K steps),
 speedup_2_ranks ((a)/(e)), with the wall times; and lammps_overhead.png.
 """
 from __future__ import annotations
@@ -81,6 +82,7 @@ def main(argv=None) -> int:
                    cwd=work / "a", check=True)
     wall_b = time.perf_counter() - t0
     c = _run(n, steps, Observables(peak_force=True, peak_every=PEAK_EVERY, peak_refine=True, every=steps), work / "c")
+    c_plain = _run(n, steps, Observables(peak_force=True, peak_every=PEAK_EVERY, every=steps), work / "c_plain")
     d = _run(n, steps, Observables(peak_force=True, peak_every=1, every=steps), work / "d")
     proc = subprocess.run([str(bin_dir / "mpirun"), "-np", "2", sys.executable, __file__, "--worker", str(n),
                            str(steps), str(work / "e")], capture_output=True, text=True, check=True)
@@ -97,6 +99,7 @@ def main(argv=None) -> int:
         "peak_tracking_overhead": wall["c_peaks_every_k"] / wall["a_granlammps"] - 1.0,
         "peak_tracking_every_step_overhead": wall["d_peaks_every_step"] / wall["a_granlammps"] - 1.0,
         "peak_tracking_rel_err": float(np.max(np.abs(got - ref)[active]) / ref.max()),
+        "peak_tracking_rel_err_unrefined": float(np.max(np.abs(c_plain["peak_force"][0] - ref)[active]) / ref.max()),
         "spheres_with_peak_force": int(active.sum()),
         "speedup_2_ranks": wall["a_granlammps"] / wall["e_two_ranks"],
         "goals": {"ratio_vs_bare_lmp": ">= 0.95", "peak_tracking_overhead": "<= 0.25 at rel err <= 1e-3",
