@@ -35,8 +35,8 @@ def run_chain_system(system: ChainSystem, dt: float, steps: int, observables: Ob
     return Result(engine="chain", scene=name, arrays=arrays, provenance=prov)
 
 
-def run_lammps_scene(scene: ChainScene, workdir=None, comm=None, progress=None) -> Result:
-    """``scene`` in LAMMPS (all ranks of ``comm`` must call)."""
+def run_lammps_scene(scene, workdir=None, comm=None, progress=None) -> Result:
+    """A chain or packing scene in LAMMPS (all ranks of ``comm`` must call)."""
     from .runner import run_lammps
 
     return run_lammps(scene.to_particles(), scene.observables, scene.dt, scene.steps, scene.name,
@@ -51,21 +51,15 @@ def run(scene, engine: str = "chain", workdir=None, comm=None, progress=None) ->
     bead l, so ``layer_velocities`` become ``velocity_beads``).
     """
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
-    if not isinstance(scene, ChainScene):
-        if engine == "lammps":
-            return run_packing(scene, workdir=workdir, comm=comm, progress=progress)
-        return run_equivalent(scene, progress=progress)
-    if engine == "chain":
+    if engine == "lammps":
+        return run_lammps_scene(scene, workdir=workdir, comm=comm, progress=progress)
+    if isinstance(scene, ChainScene):
         return run_chain(scene, progress=progress)
-    return run_lammps_scene(scene, workdir=workdir, comm=comm, progress=progress)
+    return run_equivalent(scene, progress=progress)
 
 
-def run_packing(scene, workdir=None, comm=None, progress=None) -> Result:
-    """A :class:`~granlammps.packing_scene.PackingScene` in LAMMPS (all ranks of ``comm`` must call)."""
-    from .runner import run_lammps
-
-    return run_lammps(scene.to_particles(), scene.observables, scene.dt, scene.steps, scene.name,
-                      workdir=workdir, comm=comm, progress=progress, seed=scene.seed)
+#: A :class:`~granlammps.packing_scene.PackingScene` in LAMMPS (the same path as chain scenes).
+run_packing = run_lammps_scene
 
 
 def run_equivalent(scene, progress=None) -> Result:
