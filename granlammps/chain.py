@@ -223,7 +223,20 @@ def _rk4_compiled(system, dt, steps, obs, rec, forces, u, v, bar) -> None:
     if not set(rec.out) <= _JIT_KNOWN_OUTPUTS:
         raise ValueError(f"the compiled chain kernel cannot record {sorted(set(rec.out) - _JIT_KNOWN_OUTPUTS)}")
     s = system
-    B, N = s.shape
+    has2, k2, d02, do_force, peak_f, peak_t, do_ke, peak_ke, events = _kernel_plan(s, steps, obs, rec)
+    for s0, s1 in zip(events[:-1], events[1:]):
+        forces(u)
+        rec.observe(int(s0), u, v, forces)
+        chain_jit.rk4_steps(u, v, s.masses, forces.inv_m, s.k, s.delta0, has2, k2, d02, s.end_load, float(dt),
+                            int(s0), int(s1 - s0), int(obs.peak_every), do_force, peak_f, peak_t, do_ke, peak_ke)
+        if bar is not None:
+            bar.update(int(s1 - s0))
+
+
+def _kernel_plan(s: ChainSystem, steps: int, obs: Observables, rec: "_Recorder"):
+    """Arguments shared by the compiled loops: second-neighbour tables (dummies if none), the
+    running-peak arrays (dummies if not requested) and the steps at which the recorder samples."""
+    B = s.shape[0]
     has2 = s.k2 is not None
     k2 = s.k2 if has2 else np.zeros((B, 1))
     d02 = s.delta0_2 if has2 else np.zeros((B, 1))
@@ -234,15 +247,8 @@ def _rk4_compiled(system, dt, steps, obs, rec, forces, u, v, bar) -> None:
     peak_t = out["peak_force_time"] if do_force else dummy
     peak_ke = out["peak_ke"] if do_ke else dummy
     sampled = bool(set(out) - _PEAK_OUTPUTS - {"time"})
-    events = np.arange(0, steps, obs.every) if sampled else np.array([0])
-    events = np.append(events, steps)
-    for s0, s1 in zip(events[:-1], events[1:]):
-        forces(u)
-        rec.observe(int(s0), u, v, forces)
-        chain_jit.rk4_steps(u, v, s.masses, forces.inv_m, s.k, s.delta0, has2, k2, d02, s.end_load, float(dt),
-                            int(s0), int(s1 - s0), int(obs.peak_every), do_force, peak_f, peak_t, do_ke, peak_ke)
-        if bar is not None:
-            bar.update(int(s1 - s0))
+    events = np.append(np.arange(0, steps, obs.every) if sampled else np.array([0]), steps)
+    return has2, k2, d02, do_force, peak_f, peak_t, do_ke, peak_ke, events
 
 
 def _progress(steps: int, progress):

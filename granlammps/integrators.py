@@ -60,21 +60,10 @@ def _verlet_numpy(dt, steps, rec, forces, u, v, bar) -> None:
 
 def _verlet_compiled(system, dt, steps, obs, rec, forces, u, v, bar) -> None:
     from . import chain_jit
-    from .chain import _PEAK_OUTPUTS
+    from .chain import _kernel_plan
 
     s = system
-    B, _ = s.shape
-    has2 = s.k2 is not None
-    k2 = s.k2 if has2 else np.zeros((B, 1))
-    d02 = s.delta0_2 if has2 else np.zeros((B, 1))
-    out = rec.out
-    do_force, do_ke = "peak_force" in out, "peak_ke" in out
-    dummy = np.zeros((B, 1))
-    peak_f = out["peak_force"] if do_force else dummy
-    peak_t = out["peak_force_time"] if do_force else dummy
-    peak_ke = out["peak_ke"] if do_ke else dummy
-    sampled = bool(set(out) - _PEAK_OUTPUTS - {"time"})
-    events = np.append(np.arange(0, steps, obs.every) if sampled else np.array([0]), steps)
+    has2, k2, d02, do_force, peak_f, peak_t, do_ke, peak_ke, events = _kernel_plan(s, steps, obs, rec)
     a = forces(u).copy()
     for s0, s1 in zip(events[:-1], events[1:]):
         forces(u)
