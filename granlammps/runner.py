@@ -261,6 +261,9 @@ def _drive(lmp, comm, p, obs, dt, steps, progress) -> dict:
     lmp.command("run 0 post no")
     observer.observe(0)
     bar = _progress(steps, progress, comm)
+    chunked = len(events) > 2
+    if chunked:  # each `run` would log its thermo header and lines: megabytes for long runs
+        lmp.command("log none")
     done = 0
     for step in events[1:]:
         lmp.command(f"run {step - done} pre no post no")
@@ -268,6 +271,10 @@ def _drive(lmp, comm, p, obs, dt, steps, progress) -> dict:
         observer.observe(step)
         if bar is not None:
             bar.update(step - bar.n)
+    if chunked:
+        lmp.command("log log.lammps append")
+        lmp.command(f'print "granlammps: ran {steps} steps in {len(events) - 1} chunks between observations '
+                    f'(their per-run output is not logged)"')
     if bar is not None:
         bar.close()
     return observer.arrays()
