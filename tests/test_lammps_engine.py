@@ -120,3 +120,14 @@ def test_missing_lammps_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "lammps", None)  # makes `import lammps` fail
     with pytest.raises(LammpsUnavailableError, match="pip install 'lammps\\[mpi\\]' mpi4py"):
         runner.load_lammps()
+
+
+def test_observed_run_keeps_a_short_log_and_a_single_run_the_full_one(tmp_path):
+    obs = Observables(every=2, velocity_beads=(1,))
+    scene = ChainScene.uniform(5, duration=1e-6, dt=1e-8, observables=obs)  # 100 steps, 50 stops
+    run(scene, "lammps", workdir=tmp_path / "observed")
+    log = (tmp_path / "observed" / "log.lammps").read_text()
+    assert "granlammps: ran 100 steps in 50 chunks" in log and log.count("Loop time") <= 1
+    run(replace(scene, observables=Observables()), "lammps", workdir=tmp_path / "single")
+    single = (tmp_path / "single" / "log.lammps").read_text()
+    assert "chunks" not in single and single.count("Loop time") == 2  # run 0 + the one run of 100 steps
