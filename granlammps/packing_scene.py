@@ -7,7 +7,7 @@ child per realization), and the impact's initial velocities.  SI units.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -95,16 +95,9 @@ class PackingScene:
         dt defaults to :func:`granlammps.timestep.suggest_dt`; a given dt above the
         stability limit is refused, one above the accuracy fraction warns.
         """
-        from .timestep import check_dt, suggest_dt
+        from .timestep import timed
 
-        require(duration > 0, "time.duration_s", "> 0 s", duration)
-        probe = cls(packing=packing, impact=impact, dt=1.0, steps=1, **kw)
-        if dt is None:
-            dt = suggest_dt(probe)
-        else:
-            require(dt > 0, "time.dt_s", "> 0 s", dt)
-            check_dt(probe, dt)
-        return replace(probe, dt=dt, steps=max(1, int(round(duration / dt))))
+        return timed(cls(packing=packing, impact=impact, dt=1.0, steps=1, **kw), duration, dt)
 
     def _kind_values(self, attr: str) -> np.ndarray:
         return np.array([getattr(m, attr) for m in self.materials])[self.packing.kinds]

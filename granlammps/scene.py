@@ -8,7 +8,7 @@ All quantities are SI: m, kg, s, Pa.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +19,7 @@ from .errors import ScenarioError, require
 from .materials import STEEL, Material, material
 from .observables import Observables
 from .particles import Particles
-from .timestep import check_dt, suggest_dt  # noqa: F401  (suggest_dt: kept importable from here)
+from .timestep import suggest_dt  # noqa: F401  (kept importable from here)
 
 
 def _check(values: np.ndarray, ok: np.ndarray, name: str, allowed: str) -> None:
@@ -112,13 +112,9 @@ class ChainScene:
         the stability limit is refused, one above the accuracy fraction warns
         (:func:`granlammps.timestep.check_dt`).
         """
-        require(duration > 0, "time.duration_s", "> 0 s", duration)
-        if dt is None:
-            dt = suggest_dt(self)
-        else:
-            require(dt > 0, "time.dt_s", "> 0 s", dt)
-            check_dt(self, dt)
-        return replace(self, dt=dt, steps=max(1, int(round(duration / dt))))
+        from .timestep import timed
+
+        return timed(self, duration, dt)
 
     @classmethod
     def from_dict(cls, data: dict) -> "ChainScene":

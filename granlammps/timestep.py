@@ -144,3 +144,21 @@ def check_dt(obj, dt: float) -> None:
             "default (benchmarks/README.md shows the error against dt)",
             TimeStepWarning, stacklevel=3,
         )
+
+
+def timed(scene, duration: float, dt: float | None):
+    """A copy of ``scene`` running ``duration`` [s]: dt from :func:`suggest_dt` if None,
+    else ``dt`` [s] after :func:`check_dt` (refused above the stability limit, warned
+    above the accuracy fraction)."""
+    from dataclasses import replace
+
+    if not duration > 0:
+        raise ScenarioError(f"time.duration_s: must be > 0 s (got {duration!r})")
+    if dt is None:
+        dt = suggest_dt(scene)
+    else:
+        if not dt > 0:
+            raise ScenarioError(f"time.dt_s: must be > 0 s (got {dt!r})")
+        check_dt(scene, dt)
+    return replace(scene, dt=dt, steps=max(1, int(round(duration / dt))))
+
