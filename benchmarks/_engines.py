@@ -10,9 +10,9 @@ sampling and interpolation are identical for every engine and cancel in the
 errors, which are then integration errors only.  The separate error of
 sampling a running peak every k steps is measured by sampling_error().
 
-* chain: granlammps.chain.rk4 or granlammps.integrators.verlet (compiled
+* chain: granlammps.engines.chain.solver.rk4 or granlammps.engines.chain.verlet.verlet (compiled
   kernels), histories every SAMPLE_S.
-* lammps: the package's deck (granlammps.lammps_io.render_deck) plus, in
+* lammps: the package's deck (granlammps.engines.lammps.deck.render_deck) plus, in
   place of the Python runner's stops, in-engine reductions stored by
   ``fix vector``: prefix sums of f_x give the contact forces
   (F_{b,b+1} = -sum_{j<=b} f_x,j), ``compute ke`` the kinetic energy and
@@ -27,13 +27,13 @@ import time
 
 import numpy as np
 
-from granlammps.chain import ChainSystem, rk4
-from granlammps.chain_jit import _accel
-from granlammps.integrators import verlet
-from granlammps.materials import STEEL
-from granlammps.observables import Observables
-from granlammps.randomness import random_factors, realization_rngs
-from granlammps.scene import ChainScene
+from granlammps.engines.chain.solver import ChainSystem, rk4
+from granlammps.engines.chain.kernels import _accel
+from granlammps.engines.chain.verlet import verlet
+from granlammps.physics.materials import STEEL
+from granlammps.observe.observables import Observables
+from granlammps.build.randomness import random_factors, realization_rngs
+from granlammps.scene.chain import ChainScene
 
 RADIUS = 5e-3
 SAMPLE_S = 4e-6
@@ -105,8 +105,8 @@ def run_chain(scene, duration, probes, far, dt, kernel="numba", scheme="rk4"):
 
 
 def run_lammps(scene, duration, probes, far, dt, workdir):
-    from granlammps.lammps_io import render_deck, write_inputs
-    from granlammps.runner import load_lammps
+    from granlammps.engines.lammps.deck import render_deck, write_inputs
+    from granlammps.engines.lammps.runner import load_lammps
 
     MPI, lammps_mod = load_lammps()
     import contextlib

@@ -5,7 +5,7 @@
 Cases: one chain of 1000 beads, one of 20000, a batch of 256 chains of 520
 beads; steel beads struck at 1 m/s, the running peak force per bead recorded
 every step (what the chapter-2 reproductions ask for).  Each case runs the
-compiled kernel (granlammps.chain_jit) and the pure-NumPy reference in the
+compiled kernel (granlammps.engines.chain.kernels) and the pure-NumPy reference in the
 same process; the figure is the best of a few repeats (the machine may be
 shared), after a warm-up that compiles the kernel.
 
@@ -24,10 +24,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core (NumPy's BLAS is not u
 
 import numpy as np  # noqa: E402
 
-from granlammps.chain import ChainSystem, rk4  # noqa: E402
-from granlammps.materials import STEEL  # noqa: E402
-from granlammps.observables import Observables  # noqa: E402
-from granlammps.scene import ChainScene  # noqa: E402
+from granlammps.engines.chain.solver import ChainSystem, rk4  # noqa: E402
+from granlammps.physics.materials import STEEL  # noqa: E402
+from granlammps.observe.observables import Observables  # noqa: E402
+from granlammps.scene.chain import ChainScene  # noqa: E402
 
 GOAL = 5e7
 CASES = {"1x1000": (1, 1000), "1x20000": (1, 20000), "256x520": (256, 520)}

@@ -5,7 +5,7 @@
 One generated deck (2D square packing with intruders, point impact of
 SPEC.md §3) is run (a) through granlammps with no observables, (b) by the
 wheel's `lmp` executable, (c) through granlammps with peak-force tracking
-every K steps (parabolic refinement, granlammps.peaks), (d) with tracking
+every K steps (parabolic refinement, granlammps.observe.peaks), (d) with tracking
 every step (the reference of the peak error), and (e) as (a) on two ranks.
 All in one run of this script, so the ratios share the machine's state.
 
@@ -34,8 +34,8 @@ PEAK_EVERY = 20
 
 
 def _scene(n: int, steps: int, obs):
-    from granlammps import packings
-    from granlammps.packing_scene import Impact, PackingScene
+    from granlammps.build import packings
+    from granlammps.scene.packing import Impact, PackingScene
 
     pk = packings.square_intruder_2d(n, mode="point")
     return PackingScene(pk, Impact("point", np.sqrt(2.0)), dt=DT, steps=steps, observables=obs, name="sq2d")
@@ -51,7 +51,7 @@ def worker(n: int, steps: int, workdir: Path) -> None:
     """(e): the bare granlammps run under mpirun; rank 0 prints its wall time as JSON."""
     from mpi4py import MPI
 
-    from granlammps.observables import Observables
+    from granlammps.observe.observables import Observables
 
     res = _run(n, steps, Observables(), workdir, comm=MPI.COMM_WORLD)
     if MPI.COMM_WORLD.rank == 0:
@@ -67,7 +67,7 @@ def main(argv=None) -> int:
     if args.worker:
         worker(int(args.worker[0]), int(args.worker[1]), Path(args.worker[2]))
         return 0
-    from granlammps.observables import Observables
+    from granlammps.observe.observables import Observables
 
     n, steps = SIZES["quick" if args.quick else "full"]
     out = args.out

@@ -3,7 +3,7 @@
     python benchmarks/stability.py [--quick] [--out benchmarks/out]
 
 Each case is built as a ChainSystem (dimensional, SI), its dt taken from
-granlammps.timestep.suggest_dt, checked by check_dt, and run on the chain
+granlammps.physics.timestep.suggest_dt, checked by check_dt, and run on the chain
 solver with the energy recorded; a second attempt with the thesis' dt = 1e-7 s
 shows whether a fixed dt would have been refused (above the stability limit),
 warned about (above the accuracy fraction) or accepted.  Cases:
@@ -29,13 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
-from granlammps import contact, timestep
-from granlammps.chain import ChainSystem, rk4
+from granlammps.physics import contact
+from granlammps.physics import timestep
+from granlammps.engines.chain.solver import ChainSystem, rk4
 from granlammps.errors import ScenarioError
-from granlammps.materials import STEEL, material
-from granlammps.observables import Observables
-from granlammps.randomness import random_factors, realization_rngs
-from granlammps.scene import ChainScene
+from granlammps.physics.materials import STEEL, material
+from granlammps.observe.observables import Observables
+from granlammps.build.randomness import random_factors, realization_rngs
+from granlammps.scene.chain import ChainScene
 
 R = 5e-3
 THESIS_DT = 1e-7

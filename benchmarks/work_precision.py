@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as E  # noqa: E402
 
-from granlammps import timestep  # noqa: E402
+from granlammps.physics import timestep
 
 TARGET = 1e-4  # peak-force error at which speeds are compared
 ORDER_KEY = {"peak_force_rel_err": "peak_force", "arrival_rel_err": "arrival", "energy_rel_drift": "energy"}

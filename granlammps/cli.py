@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import ScenarioError
+from granlammps.errors import ScenarioError
 
 
 def _rank() -> int:
@@ -24,7 +24,7 @@ def _rank() -> int:
 
 
 def _comm():
-    from .runner import load_lammps
+    from granlammps.engines.lammps.runner import load_lammps
 
     MPI, _ = load_lammps()
     return MPI.COMM_WORLD
@@ -36,7 +36,7 @@ def _say(*args) -> None:
 
 
 def cmd_demo(args) -> int:
-    from .demo import demo
+    from granlammps.demo import demo
 
     paths = demo(Path(args.out).resolve(), comm=_comm())
     _say(f"figure: {paths['figure']}")
@@ -46,8 +46,8 @@ def cmd_demo(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .engines import run
-    from .scene import load_scene
+    from granlammps.engines import run
+    from granlammps.scene.chain import load_scene
 
     scene = load_scene(args.scene)
     out = Path(args.out)
@@ -65,7 +65,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .reproduce import listing, run_experiment
+    from granlammps.reproduce import listing, run_experiment
 
     if args.list or args.id is None:
         _say(listing())

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .engines import run
-from .observables import Observables
-from .plots import new_figure, velocity_histories
-from .results import save_results
-from .scene import ChainScene
+from granlammps.engines import run
+from granlammps.observe.observables import Observables
+from granlammps.plots import new_figure, velocity_histories
+from granlammps.results import save_results
+from granlammps.scene.chain import ChainScene
 
 N_BEADS, DURATION_S, DT_S = 100, 1.2e-3, 5e-8
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from granlammps import __version__
 
 SCHEMA = "granlammps.result/1"
 

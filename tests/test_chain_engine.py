@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from granlammps.chain import ChainSystem, rk4
+from granlammps.engines.chain.solver import ChainSystem, rk4
 from granlammps.engines import run
-from granlammps.observables import Observables
-from granlammps.scene import ChainScene
+from granlammps.observe.observables import Observables
+from granlammps.scene.chain import ChainScene
 
 OBS = Observables(every=10, energy=True, histories=True)
 

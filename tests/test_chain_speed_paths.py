@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from granlammps import chain_jit
-from granlammps.chain import ChainSystem, _CompiledForces, _Forces, rk4
+from granlammps.engines.chain import kernels as chain_jit
+from granlammps.engines.chain.solver import ChainSystem, _CompiledForces, _Forces, rk4
 from granlammps.errors import ScenarioError
-from granlammps.observables import Observables
-from granlammps.scene import ChainScene
+from granlammps.observe.observables import Observables
+from granlammps.scene.chain import ChainScene
 
 pytestmark = pytest.mark.skipif(not chain_jit.AVAILABLE, reason="numba not installed")
 
@@ -72,7 +72,7 @@ def test_unknown_kernel_is_refused():
 
 @pytest.mark.parametrize("nonlocal_", [False, True])
 def test_verlet_compiled_and_numpy_paths_agree_bit_for_bit(nonlocal_):
-    from granlammps.integrators import verlet
+    from granlammps.engines.chain.verlet import verlet
 
     system = _batch(nonlocal_, True)
     ref = verlet(system, 1e-7, 1000, ALL, kernel="numpy")
@@ -85,7 +85,7 @@ def test_verlet_compiled_and_numpy_paths_agree_bit_for_bit(nonlocal_):
 def test_verlet_and_rk4_converge_to_the_same_trajectory():
     # two schemes, one solution: Verlet's error is O(dt^2), so at dt = 2.5e-8 s the peak forces agree
     # with RK4's to ~1e-6 (benchmarks/README.md: Verlet peak-force error 5e-6 at 1e-7 s, order 2)
-    from granlammps.integrators import verlet
+    from granlammps.engines.chain.verlet import verlet
 
     scene = ChainScene.uniform(60, duration=8e-4, dt=2.5e-8)
     obs = Observables(every=10**6, peak_force=True)

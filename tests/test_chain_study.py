@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from granlammps.analysis import decay
-from granlammps.randomchain import RandomChain
+from granlammps.build.random_chain import RandomChain
 from granlammps.reproduce import run_experiment
 from granlammps.reproduce.chain_decay import solitary_run, solitary_values
 from granlammps.reproduce import chain_study

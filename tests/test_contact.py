@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from granlammps import contact
-from granlammps.materials import STEEL, Material, material
+from granlammps.physics import contact
+from granlammps.physics.materials import STEEL, Material, material
 
 R = 5e-3
 

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from granlammps import impacts as I
-from granlammps import packings as P
+from granlammps.build import impacts as I
+from granlammps.build import packings as P
 from granlammps.errors import ScenarioError
-from granlammps.randomness import sphere_masses
+from granlammps.build.randomness import sphere_masses
 
 R = 5e-3
 

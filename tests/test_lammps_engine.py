@@ -6,13 +6,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from granlammps import contact
+from granlammps.physics import contact
 from granlammps.engines import run
 from granlammps.errors import LammpsUnavailableError
-from granlammps.lammps_io import data_file_text, render_deck
-from granlammps.materials import STEEL, material
-from granlammps.observables import Observables
-from granlammps.scene import ChainScene
+from granlammps.engines.lammps.deck import data_file_text, render_deck
+from granlammps.physics.materials import STEEL, material
+from granlammps.observe.observables import Observables
+from granlammps.scene.chain import ChainScene
 
 
 def _rel_diff(a, b):
@@ -23,7 +23,7 @@ def test_lammps_agrees_with_chain_solver():
     obs = Observables(every=40, velocity_beads=tuple(range(0, 40, 3)), contact_forces=(10, 20), peak_force=True,
                       peak_every=40, energy=True)
     scene = ChainScene.uniform(40, duration=5e-4, dt=2.5e-8, observables=obs)
-    # LAMMPS: peaks sampled every 40 steps, refined by a parabola (granlammps.peaks);
+    # LAMMPS: peaks sampled every 40 steps, refined by a parabola (granlammps.observe.peaks);
     # chain: exact per-step peaks
     lmp = run(replace(scene, observables=replace(obs, peak_refine=True)), "lammps")
     chain = run(replace(scene, observables=replace(obs, peak_every=1)), "chain")
@@ -115,7 +115,7 @@ def test_random_modulus_per_bead_is_refused_for_lammps():
 
 
 def test_missing_lammps_says_how_to_install(monkeypatch):
-    from granlammps import runner
+    from granlammps.engines.lammps import runner
 
     monkeypatch.setitem(sys.modules, "lammps", None)  # makes `import lammps` fail
     with pytest.raises(LammpsUnavailableError, match="pip install 'lammps\\[mpi\\]' mpi4py"):

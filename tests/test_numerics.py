@@ -5,12 +5,13 @@ import warnings
 import numpy as np
 import pytest
 
-from granlammps import contact, timestep
-from granlammps.chain import ChainSystem, rk4
+from granlammps.physics import contact
+from granlammps.physics import timestep
+from granlammps.engines.chain.solver import ChainSystem, rk4
 from granlammps.errors import ScenarioError
-from granlammps.materials import STEEL
-from granlammps.observables import Observables
-from granlammps.scene import ChainScene, suggest_dt
+from granlammps.physics.materials import STEEL
+from granlammps.observe.observables import Observables
+from granlammps.scene.chain import ChainScene, suggest_dt
 
 R = 5e-3
 M = 4 / 3 * np.pi * R**3 * STEEL.rho

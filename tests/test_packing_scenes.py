@@ -2,15 +2,15 @@
 import numpy as np
 import pytest
 
-from granlammps import packings
-from granlammps.contact import stiffness
+from granlammps.build import packings
+from granlammps.physics.contact import stiffness
 from granlammps.engines import run, run_packing
-from granlammps.equivalents import dimer_parameters, equivalent_chain
+from granlammps.build.equivalents import dimer_parameters, equivalent_chain
 from granlammps.errors import ScenarioError
-from granlammps.materials import STEEL
-from granlammps.observables import Observables
-from granlammps.packing_scene import Impact, MassRandomness, PackingScene
-from granlammps.scene import bundled_scene
+from granlammps.physics.materials import STEEL
+from granlammps.observe.observables import Observables
+from granlammps.scene.packing import Impact, MassRandomness, PackingScene
+from granlammps.scene.chain import bundled_scene
 
 DT = 2.5e-8
 
@@ -145,7 +145,8 @@ def test_reproduction_resumes_from_its_checkpoints(tmp_path, monkeypatch):
 def test_packing_time_step_from_physics():
     import warnings
 
-    from granlammps import contact, timestep
+    from granlammps.physics import contact
+    from granlammps.physics import timestep
 
     pk = packings.hexagonal_2d(6)
     scene = PackingScene.timed(pk, Impact("planar", 1.0), duration=1e-5)  # dt from physics

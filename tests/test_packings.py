@@ -7,10 +7,10 @@ import time
 import numpy as np
 import pytest
 
-from granlammps import packings as P
+from granlammps.build import packings as P
 from granlammps.errors import ScenarioError
-from granlammps.geometry import layer_geometry
-from granlammps.randomness import densities_from_mass_factors, random_factors, realization_rngs
+from granlammps.build.layers import layer_geometry
+from granlammps.build.randomness import densities_from_mass_factors, random_factors, realization_rngs
 
 R = 5e-3
 

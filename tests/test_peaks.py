@@ -1,7 +1,7 @@
 """Running peaks sampled every k steps, with parabolic refinement."""
 import numpy as np
 
-from granlammps.peaks import RunningPeak
+from granlammps.observe.peaks import RunningPeak
 
 
 def _pulse(t, t0, width):

@@ -5,16 +5,16 @@ import numpy as np
 import pytest
 
 from granlammps.errors import ScenarioError
-from granlammps.geometry import layer_geometry
-from granlammps.materials import STEEL
-from granlammps.packings import bcc, fcc, hcp, hexagonal_2d
+from granlammps.build.layers import layer_geometry
+from granlammps.physics.materials import STEEL
+from granlammps.build.packings import bcc, fcc, hcp, hexagonal_2d
 from granlammps.theory import planar, two_layer
 
 R = 5e-3
 
 
 def test_B_matches_nesterenko_and_hat_is_4_over_sqrt5():
-    from granlammps.contact import nesterenko_A
+    from granlammps.physics.contact import nesterenko_A
 
     s = STEEL
     B = planar.B_constant(s.E, s.nu, R, s.rho)

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from granlammps.geometry import layer_geometry
-from granlammps.packings import bcc, fcc, hcp, hexagonal_2d
+from granlammps.build.layers import layer_geometry
+from granlammps.build.packings import bcc, fcc, hcp, hexagonal_2d
 from granlammps.reproduce import Context
 from granlammps.reproduce.angular import equal_from, fit_r1, initial_directions, shear_regimes
 from granlammps.reproduce.plane_waves import chain_run, normalised, packing_run

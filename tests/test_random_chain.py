@@ -1,12 +1,12 @@
-"""Random ordered + random chains (granlammps.randomchain): draws, layout, batching, refusals."""
+"""Random ordered + random chains (granlammps.build.random_chain): draws, layout, batching, refusals."""
 import numpy as np
 import pytest
 
-from granlammps import contact
-from granlammps.chain import rk4
+from granlammps.physics import contact
+from granlammps.engines.chain.solver import rk4
 from granlammps.errors import ScenarioError
-from granlammps.observables import Observables
-from granlammps.randomchain import RandomChain, batch, slices, stable_dt
+from granlammps.observe.observables import Observables
+from granlammps.build.random_chain import RandomChain, batch, slices, stable_dt
 
 
 def test_realizations_reproducible_and_independent_of_ensemble_size():

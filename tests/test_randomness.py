@@ -7,7 +7,7 @@ import pytest
 from scipy import stats
 
 from granlammps.errors import ScenarioError
-from granlammps.randomness import (densities_from_mass_factors, random_factors,
+from granlammps.build.randomness import (densities_from_mass_factors, random_factors,
                                    random_property, realization_rngs, sphere_masses)
 
 N = 200_000

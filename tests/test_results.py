@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from granlammps.engines import run
-from granlammps.observables import Observables
+from granlammps.observe.observables import Observables
 from granlammps.results import Result, load_results, save_results
-from granlammps.scene import ChainScene
+from granlammps.scene.chain import ChainScene
 
 
 @pytest.fixture(scope="module")

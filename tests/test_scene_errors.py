@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from granlammps.errors import ScenarioError
-from granlammps.observables import Observables
-from granlammps.scene import ChainScene
+from granlammps.observe.observables import Observables
+from granlammps.scene.chain import ChainScene
 
 BASE = {
     "name": "t",

@@ -5,11 +5,11 @@ import re
 import numpy as np
 import pytest
 
-from granlammps.chain import rk4
-from granlammps.lammps_io import render_deck
-from granlammps.observables import Observables
-from granlammps.runner import event_steps
-from granlammps.scene import ChainScene
+from granlammps.engines.chain.solver import rk4
+from granlammps.engines.lammps.deck import render_deck
+from granlammps.observe.observables import Observables
+from granlammps.engines.lammps.runner import event_steps
+from granlammps.scene.chain import ChainScene
 
 #: Observables -> what the LAMMPS deck may contain, and the chain engine's output keys.
 CASES = {

@@ -4,7 +4,7 @@ import pytest
 
 from granlammps.analysis.wavefront import Window, front, leading_peaks, speed_force_coefficient
 from granlammps.errors import ScenarioError
-from granlammps.materials import STEEL
+from granlammps.physics.materials import STEEL
 from granlammps.theory import planar
 
 

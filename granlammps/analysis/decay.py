@@ -28,8 +28,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..errors import require
-from ..theory.random_chain import transition_distance
+from granlammps.errors import require
+from granlammps.theory.random_chain import transition_distance
 
 SKIP_START = 5
 SKIP_END = 0.05

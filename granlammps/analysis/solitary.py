@@ -67,7 +67,7 @@ def summary(scene, res, w: Window) -> dict:
     speed [m/s]; A = speed / F^{1/6} with either force; width in diameters; KE/PE time means
     over the impact energy between the peak times at the window's ends.
     """
-    from .. import contact
+    from granlammps.physics import contact
 
     x = scene.positions
     spd = speed(x, res["peak_force_time"][0], w)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import require
+from granlammps.errors import require
 
 LEAD_FRACTION = 0.5
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from ..errors import require
-from .catalog import ENTRIES
+from granlammps.errors import require
+from granlammps.reproduce.catalog import ENTRIES
 
 DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
 _REGISTRY: dict[str, Callable] = {}
@@ -51,8 +51,8 @@ class Context:
         resumes where it stopped, and experiments sharing runs compute them once."""
         import hashlib
 
-        from .. import __version__
-        from ..results import Result
+        from granlammps import __version__
+        from granlammps.results import Result
 
         tag = hashlib.sha1(f"{__version__}|{self.mode}|{self.seed}|{key}".encode()).hexdigest()[:12]
         path = self.out.parent / "cache" / f"{name}-{tag}.h5"
@@ -122,7 +122,7 @@ def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", s
 
 
 def _write(ctx: Context, report: Report, wall: float) -> None:
-    from ..results import _jsonable, save_results
+    from granlammps.results import _jsonable, save_results
 
     ctx.out.mkdir(parents=True, exist_ok=True)
     prov = {name: res.provenance for name, res in report.results.items()}

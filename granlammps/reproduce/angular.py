@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis.wavefront import speed_force_coefficient
-from ..geometry import layer_geometry
-from ..packings import hexagonal_2d
-from ..theory import planar
-from . import Context, Report, register
-from .plane_waves import R, chain_run, normalised, packing_duration, packing_run
-from ..observables import Observables
-from ..packing_scene import Impact, PackingScene
+from granlammps.analysis.wavefront import speed_force_coefficient
+from granlammps.build.layers import layer_geometry
+from granlammps.build.packings import hexagonal_2d
+from granlammps.theory import planar
+from granlammps.reproduce import Context, Report, register
+from granlammps.reproduce.plane_waves import R, chain_run, normalised, packing_duration, packing_run
+from granlammps.observe.observables import Observables
+from granlammps.scene.packing import Impact, PackingScene
 
 CONFIG = {
     "quick": dict(layers=40, dt=2.5e-8, every=10, shear_duration=1.2e-3, speeds=(0.1, 0.3, 1.0),
@@ -131,7 +131,7 @@ def angular_contacts(ctx: Context) -> Report:
               "peak_I": pI[list(CONTACT_PAIRS)].tolist(), "peak_II": pII[list(CONTACT_PAIRS)].tolist(),
               "equal_from_layer": equal_from(pI[: last + 1], pII[: last + 1]),
               "peak_I_all": pI.tolist(), "peak_II_all": pII.tolist(), **_drift_values([run])}
-    from ..plots import new_figure
+    from granlammps.plots import new_figure
 
     fig, axes = new_figure(2, 2, width=4.2, height=3.0)
     t = run.result["time"] * 1e3
@@ -171,7 +171,7 @@ def angular_shear_velocity(ctx: Context) -> Report:
               "r1_ratio_per_layer": float(np.exp(-r1 * h)), "regime_boundaries": reg["starts"],
               "analysed_until_layer": reg["end"], "linear_slopes_m_per_s_per_m": slopes,
               "peak_vx_m_per_s": peaks.tolist(), **_drift_values([run])}
-    from ..plots import new_figure
+    from granlammps.plots import new_figure
 
     fig, (a1, a2) = new_figure(2, 1, width=5.0, height=3.8)
     t, vx = run.result["time"] * 1e3, run.result["layer_velocity"][0][:, :, 0]
@@ -222,7 +222,7 @@ def angular_speed_force(ctx: Context) -> Report:
               "coeff_sim": coeff, "coeff_derived_normal": derived,
               "coeff_sim_over_derived": {k: c / derived for k, c in coeff.items()},
               "V_hat": vh, "F_hat": fh, **_drift_values(runs)}
-    from ..plots import new_figure
+    from granlammps.plots import new_figure
 
     fig, (ax,) = new_figure(1, 1, width=5.5, height=4.2)
     allf = np.concatenate([fh[k] for k in fh])
@@ -257,7 +257,7 @@ def angular_amplitude(ctx: Context) -> Report:
               "bound_holds_first_contact_theta_le_30": bool(all(s <= p for s, p, b in zip(first, pred, bound) if b)),
               "F_m0_N": f0_window, "F_m0_first_contact_N": f0_first,
               "F_m_theta_N": [r.front.amplitude for r in runs], **_drift_values(runs + [ref])}
-    from ..plots import new_figure
+    from granlammps.plots import new_figure
 
     fig, (ax,) = new_figure(1, 1, width=5.0, height=3.8)
     tt = np.linspace(0, 90, 91)
@@ -294,7 +294,7 @@ def angular_direction(ctx: Context) -> Report:
     values = {"alpha_sim_deg": sim, "alpha_pred_deg": pred, "layers": list(range(n_show)),
               "max_abs_diff_deg": {k: float(np.max(np.abs(np.subtract(sim[k], pred[k])))) for k in sim},
               **_drift_values(runs)}
-    from ..plots import new_figure
+    from granlammps.plots import new_figure
 
     fig, (ax,) = new_figure(1, 1, width=5.0, height=3.8)
     for k in sim:

@@ -12,15 +12,15 @@ import math
 
 import numpy as np
 
-from ..engines import run_packing
-from ..materials import STEEL
-from ..observables import Observables
-from ..packing_scene import Impact, PackingScene
-from ..packings import hexagonal_2d
-from ..theory import planar, two_layer
-from . import Context, Report, register
-from .angular import shear_study
-from .plane_waves import R, drifts
+from granlammps.engines import run_packing
+from granlammps.physics.materials import STEEL
+from granlammps.observe.observables import Observables
+from granlammps.scene.packing import Impact, PackingScene
+from granlammps.build.packings import hexagonal_2d
+from granlammps.theory import planar, two_layer
+from granlammps.reproduce import Context, Report, register
+from granlammps.reproduce.angular import shear_study
+from granlammps.reproduce.plane_waves import R, drifts
 
 THETA, V_P0 = 60.0, 1.0
 CONFIG = {"quick": dict(dt=5e-9, every=4), "full": dict(dt=1e-9, every=10)}
@@ -101,7 +101,7 @@ def angular_two_layer(ctx: Context) -> Report:
     e, p = zip(*(drifts(r) for r in lmp.runs))
     values["energy_rel_drift"] = max(max(e), full.energy_rel_drift)
     values["momentum_rel_drift"] = max(max(p), full.momentum_rel_drift)
-    from ..plots import new_figure
+    from granlammps.plots import new_figure
 
     fig, axes = new_figure(2, 1, width=4.6, height=3.6)
     for ax, k, lab in ((axes[0], 2, "relative x-velocity u'"), (axes[1], 3, "relative y-velocity v'")):

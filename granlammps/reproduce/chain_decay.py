@@ -3,15 +3,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import contact
-from ..analysis import solitary
-from ..engines import run_chain_system
-from ..materials import STEEL
-from ..observables import Observables
-from ..plots import decay_profiles, new_figure, series
-from ..scene import ChainScene
-from . import Context, Report, register
-from .chain_study import (DURATION_FACTOR, RULE_NOTE, SIZES, TRANSITION_NOTE, alpha, chains_for, fit_case, fits_dict, json_safe,
+from granlammps.physics import contact
+from granlammps.analysis import solitary
+from granlammps.engines import run_chain_system
+from granlammps.physics.materials import STEEL
+from granlammps.observe.observables import Observables
+from granlammps.plots import decay_profiles, new_figure, series
+from granlammps.scene.chain import ChainScene
+from granlammps.reproduce import Context, Report, register
+from granlammps.reproduce.chain_study import (DURATION_FACTOR, RULE_NOTE, SIZES, TRANSITION_NOTE, alpha, chains_for, fit_case, fits_dict, json_safe,
                           mean_beta, run_cases, short_window_note, transition_bead, with_velocity)
 
 R0 = 5e-3
@@ -30,7 +30,7 @@ def _fits(ctx, cases, prop="mass"):
 
 
 def _results(fits, res_prefix=""):
-    from .chain_study import run_case
+    from granlammps.reproduce.chain_study import run_case
 
     return {f"{res_prefix}{c.chain.prop}-{c.chain.key}": run_case(c.chain) for c in fits}
 
@@ -40,7 +40,7 @@ def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: floa
     """Ordered steel-like chain of ``n`` beads: Result with contact forces, peaks and energies."""
     mat = type(STEEL)("bead", E, STEEL.nu, STEEL.rho)
     w = solitary.Window.default(n)
-    from .chain_study import ordered_speed
+    from granlammps.reproduce.chain_study import ordered_speed
 
     duration = 0.9 * n * 2 * radius / ordered_speed(velocity, radius) * (E / STEEL.E) ** -0.4
     scene = ChainScene.uniform(n, radius=radius, mat=mat, impact_velocity=velocity, duration=duration)
@@ -241,7 +241,7 @@ RUN_NOTE = (f"run length: {DURATION_FACTOR:g} ordered travel times, extended whi
 
 
 def _run_lengths(chain) -> list[float]:
-    from .chain_study import ordered_travel_time, run_case
+    from granlammps.reproduce.chain_study import ordered_travel_time, run_case
 
     prov = run_case(chain).provenance
     return [d / ordered_travel_time(chain) for d in prov.get("run_lengths_s", [])]

@@ -5,13 +5,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..analysis import energetics, pulses, solitary
-from ..engines import run
-from ..observables import Observables
-from ..plots import new_figure, series
-from ..theory import random_chain as theory
-from . import Context, Report, register
-from .chain_study import (SIZES, Size, chains_for, duration_for, fit_case, json_safe, ordered_speed, run_case,
+from granlammps.analysis import energetics, pulses, solitary
+from granlammps.engines import run
+from granlammps.observe.observables import Observables
+from granlammps.plots import new_figure, series
+from granlammps.theory import random_chain as theory
+from granlammps.reproduce import Context, Report, register
+from granlammps.reproduce.chain_study import (SIZES, Size, chains_for, duration_for, fit_case, json_safe, ordered_speed, run_case,
                           run_cases, short_window_note)
 
 R0 = 5e-3

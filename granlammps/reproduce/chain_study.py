@@ -29,12 +29,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..analysis import decay, solitary
-from ..chain import rk4
-from ..engines import run_chain_system
-from ..observables import Observables
-from ..randomchain import RandomChain, stable_dt
-from ..scene import ChainScene
+from granlammps.analysis import decay, solitary
+from granlammps.engines.chain.solver import rk4
+from granlammps.engines import run_chain_system
+from granlammps.observe.observables import Observables
+from granlammps.build.random_chain import RandomChain, stable_dt
+from granlammps.scene.chain import ChainScene
 
 DURATION_FACTOR = 1.6
 MAX_EXTENSIONS = 3

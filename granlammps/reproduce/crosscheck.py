@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis import solitary
-from ..engines import run
-from ..materials import STEEL
-from ..observables import Observables
-from ..plots import energy_error, new_figure, peak_force_profile, velocity_histories
-from ..scene import ChainScene
-from . import Context, Report, register
+from granlammps.analysis import solitary
+from granlammps.engines import run
+from granlammps.physics.materials import STEEL
+from granlammps.observe.observables import Observables
+from granlammps.plots import energy_error, new_figure, peak_force_profile, velocity_histories
+from granlammps.scene.chain import ChainScene
+from granlammps.reproduce import Context, Report, register
 
 #: (beads, duration [s], dt [s]) per mode; the duration lets the wave (~670 m/s) pass the
 #: end of the analysis window (80 % of the chain) before it reaches the free end.  dt = 2.5e-8 s is t_contact/1200:

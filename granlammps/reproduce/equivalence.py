@@ -2,7 +2,7 @@
 
 A normal planar impact on a laterally periodic packing: the per-layer mean
 velocity along the propagation direction from LAMMPS against the bead
-velocities of the equivalent chain (granlammps.equivalents) from the chain
+velocities of the equivalent chain (granlammps.build.equivalents) from the chain
 engine, same dt, same duration.
 """
 from __future__ import annotations
@@ -11,15 +11,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..analysis.wavefront import leading_peaks
-from ..contact import stiffness
-from ..engines import run_chain_system, run_packing
-from ..equivalents import dimer_parameters, equivalent_chain
-from ..observables import Observables
-from ..packing_scene import PackingScene
-from ..plots import new_figure
-from ..scene import bundled_scene
-from . import Context, Report, register
+from granlammps.analysis.wavefront import leading_peaks
+from granlammps.physics.contact import stiffness
+from granlammps.engines import run_chain_system, run_packing
+from granlammps.build.equivalents import dimer_parameters, equivalent_chain
+from granlammps.observe.observables import Observables
+from granlammps.scene.packing import PackingScene
+from granlammps.plots import new_figure
+from granlammps.scene.chain import bundled_scene
+from granlammps.reproduce import Context, Report, register
 
 #: Scene files (inputs/plane-equivalence-<packing>.<mode>.toml) hold sizes, dt and observables.
 PACKINGS = ("hex2d", "fcc", "hcp", "bcc")

@@ -18,17 +18,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.wavefront import Window, front, speed_force_coefficient
-from ..chain import ChainSystem
-from ..engines import run_chain_system, run_packing
-from ..equivalents import equivalent_chain
-from ..geometry import layer_geometry
-from ..materials import STEEL
-from ..observables import Observables
-from ..packing_scene import Impact, PackingScene
-from ..packings import bcc, fcc, hcp, hexagonal_2d
-from ..theory import planar
-from . import Context, Report, register
+from granlammps.analysis.wavefront import Window, front, speed_force_coefficient
+from granlammps.engines.chain.solver import ChainSystem
+from granlammps.engines import run_chain_system, run_packing
+from granlammps.build.equivalents import equivalent_chain
+from granlammps.build.layers import layer_geometry
+from granlammps.physics.materials import STEEL
+from granlammps.observe.observables import Observables
+from granlammps.scene.packing import Impact, PackingScene
+from granlammps.build.packings import bcc, fcc, hcp, hexagonal_2d
+from granlammps.theory import planar
+from granlammps.reproduce import Context, Report, register
 
 R = 5e-3
 PACKINGS = {"hex2d": hexagonal_2d, "fcc": fcc, "hcp": hcp, "bcc": bcc}
@@ -179,7 +179,7 @@ STYLE = {"chain": ("k", "o"), "hex2d": ("C0", "s"), "fcc": ("C1", "^"), "hcp": (
 
 def figure(values: dict, normalise: bool):
     """Fig. 4.2 (V_hat vs F_hat per packing, derived solid, thesis dashed) or Fig. 4.3 (collapse)."""
-    from ..plots import new_figure
+    from granlammps.plots import new_figure
 
     fig, (ax,) = new_figure(1, 1, width=5.5, height=4.2)
     b = values["B_hat"]

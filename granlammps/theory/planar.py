@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from ..contact import stiffness
-from ..errors import require
+from granlammps.physics.contact import stiffness
+from granlammps.errors import require
 
 SQRT3 = math.sqrt(3.0)
 

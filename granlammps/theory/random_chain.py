@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import lambertw
 
-from ..errors import require
+from granlammps.errors import require
 
 
 def transition_distance(alpha: float, beta: float, F01: float, F02: float, branch: int = -1) -> float:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..errors import require
+from granlammps.errors import require
 
 SQRT3 = math.sqrt(3.0)
 C427 = 3**1.25 / 2**1.5

@@ -2,11 +2,11 @@
 
 A chain of ``n_ordered`` identical mean beads (R0, E0, nu0, rho0) is followed by
 ``n_random`` beads whose mass, Young's modulus or radius is random with degree
-eps (uniform or truncated normal, :mod:`granlammps.randomness`).  Bead 0 (the
+eps (uniform or truncated normal, :mod:`granlammps.build.randomness`).  Bead 0 (the
 first ordered bead) is struck at ``impact_velocity`` [m/s].
 
 Realization k of a :class:`RandomChain` draws its factors from child k of
-``SeedSequence(seed)`` (:func:`granlammps.randomness.realization_rngs`), so the
+``SeedSequence(seed)`` (:func:`granlammps.build.randomness.realization_rngs`), so the
 same seed gives the same realizations whatever their number, and chains that
 differ only in eps, property or distribution shape share their underlying
 random numbers (common random numbers: smoother curves against eps).
@@ -22,13 +22,13 @@ from typing import Sequence
 
 import numpy as np
 
-from . import contact
-from .chain import ChainSystem
-from .errors import require
-from .materials import STEEL, Material
-from .observables import Observables
-from .randomness import DISTRIBUTIONS, check_eps, random_factors, realization_rngs
-from .scene import ChainScene
+from granlammps.physics import contact
+from granlammps.engines.chain.solver import ChainSystem
+from granlammps.errors import require
+from granlammps.physics.materials import STEEL, Material
+from granlammps.observe.observables import Observables
+from granlammps.build.randomness import DISTRIBUTIONS, check_eps, random_factors, realization_rngs
+from granlammps.scene.chain import ChainScene
 
 PROPERTIES = ("mass", "E", "radius")
 #: Short distribution tags used in result keys such as "0.3U", "0.5N".
@@ -145,7 +145,7 @@ class RandomChain:
         return (np.arange(self.n) - self.n_ordered + 0.5) * 2.0 * self.radius
 
     def system(self) -> ChainSystem:
-        """The batch (B = n_realizations) for :func:`granlammps.chain.rk4`."""
+        """The batch (B = n_realizations) for :func:`granlammps.engines.chain.solver.rk4`."""
         b = self.beads()
         v0 = np.zeros((self.n_realizations, self.n))
         v0[:, 0] = self.impact_velocity

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import contact
-from .chain import ChainSystem
-from .errors import require
-from .geometry import LayerGeometry, layer_geometry
-from .packing_scene import PackingScene
+from granlammps.physics import contact
+from granlammps.engines.chain.solver import ChainSystem
+from granlammps.errors import require
+from granlammps.build.layers import LayerGeometry, layer_geometry
+from granlammps.scene.packing import PackingScene
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Initial velocities (m/s) of an impact, one (n, 3) array per packing.
 
-Directions follow the packing's convention (see :mod:`granlammps.packings`):
+Directions follow the packing's convention (see :mod:`granlammps.build.packings`):
 "into the packing" is ``packing.propagation`` (-axis for 2D/3D packings,
 +x for the chain).
 """
@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from .errors import require
-from .packings import Packing, central_intruder
+from granlammps.errors import require
+from granlammps.build.packings import Packing, central_intruder
 
 
 def _speed(value) -> float:

@@ -1,6 +1,6 @@
-"""Compiled (numba) RK4 kernel for the chain solver: the fast path of :func:`granlammps.chain.rk4`.
+"""Compiled (numba) RK4 kernel for the chain solver: the fast path of :func:`granlammps.engines.chain.solver.rk4`.
 
-The pure-NumPy code in :mod:`granlammps.chain` is the reference; this module
+The pure-NumPy code in :mod:`granlammps.engines.chain.solver` is the reference; this module
 does the same arithmetic, operation for operation and in the same order, in
 one compiled loop over chains and steps (no Python per step, no temporaries),
 so that both paths give bit-identical results (tests/test_chain_speed_paths.py).

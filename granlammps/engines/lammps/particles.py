@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import require
+from granlammps.errors import require
 
 #: LAMMPS stores a pair-coefficient table of size ntypes^2; beyond this many
 #: distinct materials a per-sphere property belongs in the chain engine.

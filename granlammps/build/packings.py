@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .errors import require
+from granlammps.errors import require
 
 CONTACT_TOL = 1e-9
 """Relative tolerance on |x_i - x_j| = R_i + R_j for a pair to count as touching."""

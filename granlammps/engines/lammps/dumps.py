@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .lammps_io import DISPLACEMENT
-from .particles import Particles
+from granlammps.engines.lammps.deck import DISPLACEMENT
+from granlammps.engines.lammps.particles import Particles
 
 
 def read_histories(path: Path, p: Particles, dt: float) -> dict:

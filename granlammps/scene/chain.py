@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import contact
-from .chain import ChainSystem
-from .errors import ScenarioError, require
-from .materials import STEEL, Material, material
-from .observables import Observables
-from .particles import Particles
-from .timestep import suggest_dt  # noqa: F401  (kept importable from here)
+from granlammps.physics import contact
+from granlammps.engines.chain.solver import ChainSystem
+from granlammps.errors import ScenarioError, require
+from granlammps.physics.materials import STEEL, Material, material
+from granlammps.observe.observables import Observables
+from granlammps.engines.lammps.particles import Particles
+from granlammps.physics.timestep import suggest_dt  # noqa: F401  (kept importable from here)
 
 
 def _check(values: np.ndarray, ok: np.ndarray, name: str, allowed: str) -> None:
@@ -108,11 +108,11 @@ class ChainScene:
     def with_duration(self, duration: float, dt: float | None = None) -> "ChainScene":
         """A copy that runs for ``duration`` [s] with step ``dt`` [s].
 
-        dt defaults to :func:`granlammps.timestep.suggest_dt`; a given dt above
+        dt defaults to :func:`granlammps.physics.timestep.suggest_dt`; a given dt above
         the stability limit is refused, one above the accuracy fraction warns
-        (:func:`granlammps.timestep.check_dt`).
+        (:func:`granlammps.physics.timestep.check_dt`).
         """
-        from .timestep import timed
+        from granlammps.physics.timestep import timed
 
         return timed(self, duration, dt)
 
@@ -230,10 +230,10 @@ def _read_toml(path: str | Path) -> dict:
 
 def load_scene(path: str | Path):
     """A scene file: ``[chain]`` gives a :class:`ChainScene`, ``[packing]`` a
-    :class:`~granlammps.packing_scene.PackingScene`."""
+    :class:`~granlammps.scene.packing.PackingScene`."""
     data = _read_toml(path)
     if "packing" in data:
-        from .packing_scene import packing_scene_from_dict
+        from granlammps.scene.packing import packing_scene_from_dict
 
         return packing_scene_from_dict(data)
     return _scene_from_dict(data)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-from .errors import ScenarioError, require
+from granlammps.errors import ScenarioError, require
 
 
 @dataclass(frozen=True)
@@ -22,7 +22,7 @@ class Observables:
     contact_forces: contact indices c (contact between bead c and c+1) whose
                     force history [N] is recorded.
     peak_refine:    refine each sampled local maximum of the peak force by a
-                    parabola through three samples (granlammps.peaks; LAMMPS
+                    parabola through three samples (granlammps.observe.peaks; LAMMPS
                     engine, for peak_every > 1 on large packings).
     peak_force:     peak over time of the total compressive force per bead
                     (2.3)/(3.3) [N], and the time of that peak [s].

@@ -11,13 +11,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import impacts
-from .errors import ScenarioError, require
-from .materials import STEEL, Material
-from .observables import Observables
-from .packings import Packing
-from .particles import Particles
-from .randomness import check_eps, densities_from_mass_factors, random_factors, realization_rngs
+from granlammps.build import impacts
+from granlammps.errors import ScenarioError, require
+from granlammps.physics.materials import STEEL, Material
+from granlammps.observe.observables import Observables
+from granlammps.build.packings import Packing
+from granlammps.engines.lammps.particles import Particles
+from granlammps.build.randomness import check_eps, densities_from_mass_factors, random_factors, realization_rngs
 
 IMPACT_KINDS = ("planar", "point", "single")
 
@@ -92,10 +92,10 @@ class PackingScene:
     def timed(cls, packing: Packing, impact: Impact, duration: float, dt: float | None = None, **kw) -> "PackingScene":
         """A scene running for ``duration`` [s] with step ``dt`` [s].
 
-        dt defaults to :func:`granlammps.timestep.suggest_dt`; a given dt above the
+        dt defaults to :func:`granlammps.physics.timestep.suggest_dt`; a given dt above the
         stability limit is refused, one above the accuracy fraction warns.
         """
-        from .timestep import timed
+        from granlammps.physics.timestep import timed
 
         return timed(cls(packing=packing, impact=impact, dt=1.0, steps=1, **kw), duration, dt)
 
@@ -167,11 +167,11 @@ def _table(data: dict, name: str, required: bool = True) -> dict:
 def packing_scene_from_dict(data: dict) -> PackingScene:
     """Parse ``{name, seed, [packing], [impact], [materials], [randomness], [time], [observables]}``.
 
-    ``[packing]`` holds ``lattice`` (a name of :data:`granlammps.packings.PACKINGS`)
+    ``[packing]`` holds ``lattice`` (a name of :data:`granlammps.build.packings.PACKINGS`)
     and that generator's own keyword arguments (``n_layers``, ``R``, ``nx`` ...).
     """
-    from .materials import material
-    from .packings import make_packing
+    from granlammps.physics.materials import material
+    from granlammps.build.packings import make_packing
 
     pk = _table(data, "packing")
     require("lattice" in pk, "packing.lattice", "given (required field)")

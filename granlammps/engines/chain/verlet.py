@@ -1,4 +1,4 @@
-"""Other time integrators of the chain solver (classical RK4 is :func:`granlammps.chain.rk4`).
+"""Other time integrators of the chain solver (classical RK4 is :func:`granlammps.engines.chain.solver.rk4`).
 
 :func:`verlet`: velocity Verlet (kick-drift-kick), the scheme of LAMMPS' ``fix
 nve``: second order, symplectic, one force evaluation per step against RK4's
@@ -7,26 +7,26 @@ fewer force evaluations than RK4 (whose advantage, order ~2.3 here, is
 limited by the non-smooth Hertz onset), so it is the cheaper scheme at
 moderate accuracy; RK4 wins below ~1e-5 (benchmarks/README.md).
 
-Same ChainSystem, Observables and returned arrays as :func:`~granlammps.chain.rk4`.
+Same ChainSystem, Observables and returned arrays as :func:`~granlammps.engines.chain.solver.rk4`.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .chain import _JIT_KNOWN_OUTPUTS, KERNELS, ChainSystem, _CompiledForces, _Forces, _progress, _Recorder
-from .errors import require
-from .observables import Observables
+from granlammps.engines.chain.solver import _JIT_KNOWN_OUTPUTS, KERNELS, ChainSystem, _CompiledForces, _Forces, _progress, _Recorder
+from granlammps.errors import require
+from granlammps.observe.observables import Observables
 
 
 def verlet(system: ChainSystem, dt: float, steps: int, observables: Observables, progress=None,
            kernel: str = "auto") -> dict:
-    """Integrate ``steps`` velocity-Verlet steps of size ``dt`` [s]; arrays as :func:`granlammps.chain.rk4`."""
+    """Integrate ``steps`` velocity-Verlet steps of size ``dt`` [s]; arrays as :func:`granlammps.engines.chain.solver.rk4`."""
     require(dt > 0, "time.dt_s", "> 0 s", dt)
     require(steps >= 1, "time.steps", ">= 1", steps)
     require(kernel in KERNELS, "kernel", f"one of {KERNELS}", kernel)
     rec = _Recorder(system, dt, steps, observables)
     if kernel == "auto":
-        from . import chain_jit
+        from granlammps.engines.chain import kernels as chain_jit
 
         kernel = "numba" if chain_jit.AVAILABLE and set(rec.out) <= _JIT_KNOWN_OUTPUTS else "numpy"
     forces = _CompiledForces(system) if kernel == "numba" else _Forces(system)
@@ -59,8 +59,8 @@ def _verlet_numpy(dt, steps, rec, forces, u, v, bar) -> None:
 
 
 def _verlet_compiled(system, dt, steps, obs, rec, forces, u, v, bar) -> None:
-    from . import chain_jit
-    from .chain import _kernel_plan
+    from granlammps.engines.chain import kernels as chain_jit
+    from granlammps.engines.chain.solver import _kernel_plan
 
     s = system
     has2, k2, d02, do_force, peak_f, peak_t, do_ke, peak_ke, events = _kernel_plan(s, steps, obs, rec)

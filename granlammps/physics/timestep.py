@@ -7,7 +7,7 @@ Time scales of a chain (or batch of chains) with impact energy E = sum m v0^2 / 
   E, so v_rel <= sqrt(2 E / mu).  For an ordered chain struck at v0 this is
   sqrt(2) v0; for a light bead next to a heavy one it grows as mu -> 0.
 * Shortest Hertz contact time t_c: the head-on collision time of the pair
-  with that relative speed (:func:`granlammps.contact.contact_duration`,
+  with that relative speed (:func:`granlammps.physics.contact.contact_duration`,
   equal to LIGGGHTS' t_H = 2.87 (mu^2/(R* E*^2 v))^{1/5}), minimised over
   every contact (nearest and second neighbours).
 * Stability limit: the largest linearised frequency omega_max.  Every
@@ -32,8 +32,8 @@ import warnings
 
 import numpy as np
 
-from . import contact
-from .errors import ScenarioError
+from granlammps.physics import contact
+from granlammps.errors import ScenarioError
 
 #: dt / t_c of :func:`suggest_dt` and the threshold of the accuracy warning.
 SAFETY_FRACTION = 0.01
@@ -80,8 +80,8 @@ def _packing_contacts(scene):
 
 
 def contact_time(obj) -> float:
-    """Shortest Hertz contact time [s] in a :class:`~granlammps.scene.ChainScene`, a
-    :class:`~granlammps.chain.ChainSystem` or a :class:`~granlammps.packing_scene.PackingScene`."""
+    """Shortest Hertz contact time [s] in a :class:`~granlammps.scene.chain.ChainScene`, a
+    :class:`~granlammps.engines.chain.solver.ChainSystem` or a :class:`~granlammps.scene.packing.PackingScene`."""
     if hasattr(obj, "packing"):
         i, j, k, mu, _, energy = _packing_contacts(obj)
         return float(np.min(contact.contact_duration(k, mu, np.sqrt(2.0 * energy / mu))))

@@ -18,13 +18,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import __version__
-from .errors import LammpsUnavailableError
-from .lammps_io import CONTACT_IDS, CONTACTS, DUMP_FILE, KE, render_deck, write_inputs
-from .observables import Observables
-from .particles import Particles
-from .peaks import RunningPeak
-from .results import Result, provenance
+from granlammps import __version__
+from granlammps.errors import LammpsUnavailableError
+from granlammps.engines.lammps.deck import CONTACT_IDS, CONTACTS, DUMP_FILE, KE, render_deck, write_inputs
+from granlammps.observe.observables import Observables
+from granlammps.engines.lammps.particles import Particles
+from granlammps.observe.peaks import RunningPeak
+from granlammps.results import Result, provenance
 
 INSTALL_HINT = (
     "install the LAMMPS wheel with MPI support and mpi4py: pip install 'lammps[mpi]' mpi4py "
@@ -91,7 +91,7 @@ class _Observer:
             self.out["pe"] = np.zeros((1, n_samples))
         if obs.peak_force:
             # the running maximum of the samples; with peak_refine, each sampled local
-            # maximum refined by a parabola through three samples (granlammps.peaks)
+            # maximum refined by a parabola through three samples (granlammps.observe.peaks)
             self.peak = RunningPeak(n, refine=obs.peak_refine)
         if obs.peak_ke:
             self.out["peak_ke"] = np.zeros((1, n))
@@ -246,7 +246,7 @@ def run_lammps(p: Particles, obs: Observables, dt: float, steps: int, name: str,
                 lmp.close()
         wall = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX)
         if obs.histories:
-            from .trajectory import read_histories
+            from granlammps.engines.lammps.dumps import read_histories
 
             out.update(read_histories(wd / DUMP_FILE, p, dt))
     prov = provenance("lammps", dt, steps, wall, ranks=comm.size, seed=seed, lammps_version=version,

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .observables import Observables
-from .particles import Particles
+from granlammps import __version__
+from granlammps.observe.observables import Observables
+from granlammps.engines.lammps.particles import Particles
 
 #: Names LAMMPS objects get in every deck (computes, dumps).
 CONTACTS = "contacts"

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import require
+from granlammps.errors import require
 
 
 @dataclass(frozen=True)

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import require
-from .packings import Packing
+from granlammps.errors import require
+from granlammps.build.packings import Packing
 
 _TOL = 1e-9
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import require
-from .observables import Observables
+from granlammps.errors import require
+from granlammps.observe.observables import Observables
 
 
 @dataclass
@@ -146,7 +146,7 @@ class _CompiledForces(_Forces):
             self._k2, self._d02 = system.k2, system.delta0_2
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
-        from . import chain_jit
+        from granlammps.engines.chain import kernels as chain_jit
 
         s = self.s
         chain_jit.forces_batch(u, s.k, s.delta0, self._has2, self._k2, self._d02, s.end_load, self.inv_m,
@@ -162,7 +162,7 @@ def rk4(system: ChainSystem, dt: float, steps: int, observables: Observables, pr
     (see :class:`granlammps.results.Result` for names and units).
 
     ``kernel``: "numpy" is the reference loop below; "numba" the compiled
-    loop of :mod:`granlammps.chain_jit` (same arithmetic, bit-identical
+    loop of :mod:`granlammps.engines.chain.kernels` (same arithmetic, bit-identical
     results, ~10-50x faster); "auto" takes numba when it is importable.
     """
     require(dt > 0, "time.dt_s", "> 0 s", dt)
@@ -174,7 +174,7 @@ def rk4(system: ChainSystem, dt: float, steps: int, observables: Observables, pr
     v = system.v0.copy()
     bar = _progress(steps, progress)
     if kernel == "auto":
-        from . import chain_jit
+        from granlammps.engines.chain import kernels as chain_jit
 
         kernel = "numba" if chain_jit.AVAILABLE and set(rec.out) <= _JIT_KNOWN_OUTPUTS else "numpy"
     if kernel == "numba":
@@ -218,7 +218,7 @@ def _rk4_compiled(system, dt, steps, obs, rec, forces, u, v, bar) -> None:
     ``obs.every`` steps), or only at the first and last step when nothing but
     peaks is requested.
     """
-    from . import chain_jit
+    from granlammps.engines.chain import kernels as chain_jit
 
     if not set(rec.out) <= _JIT_KNOWN_OUTPUTS:
         raise ValueError(f"the compiled chain kernel cannot record {sorted(set(rec.out) - _JIT_KNOWN_OUTPUTS)}")

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import time
 
-from .chain import ChainSystem, rk4
-from .errors import require
-from .observables import Observables
-from .results import Result, provenance
-from .scene import ChainScene
+from granlammps.engines.chain.solver import ChainSystem, rk4
+from granlammps.errors import require
+from granlammps.observe.observables import Observables
+from granlammps.results import Result, provenance
+from granlammps.scene.chain import ChainScene
 
 ENGINES = ("chain", "lammps")
 
@@ -37,7 +37,7 @@ def run_chain_system(system: ChainSystem, dt: float, steps: int, observables: Ob
 
 def run_lammps_scene(scene, workdir=None, comm=None, progress=None) -> Result:
     """A chain or packing scene in LAMMPS (all ranks of ``comm`` must call)."""
-    from .runner import run_lammps
+    from granlammps.engines.lammps.runner import run_lammps
 
     return run_lammps(scene.to_particles(), scene.observables, scene.dt, scene.steps, scene.name,
                       workdir=workdir, comm=comm, progress=progress, seed=scene.seed)
@@ -46,7 +46,7 @@ def run_lammps_scene(scene, workdir=None, comm=None, progress=None) -> Result:
 def run(scene, engine: str = "chain", workdir=None, comm=None, progress=None) -> Result:
     """Run ``scene`` on ``engine`` ("chain" or "lammps").
 
-    A :class:`~granlammps.packing_scene.PackingScene` runs in LAMMPS, or on the
+    A :class:`~granlammps.scene.packing.PackingScene` runs in LAMMPS, or on the
     chain engine as its 1D equivalent (normal planar impact only; layer l is
     bead l, so ``layer_velocities`` become ``velocity_beads``).
     """
@@ -58,7 +58,7 @@ def run(scene, engine: str = "chain", workdir=None, comm=None, progress=None) ->
     return run_equivalent(scene, progress=progress)
 
 
-#: A :class:`~granlammps.packing_scene.PackingScene` in LAMMPS (the same path as chain scenes).
+#: A :class:`~granlammps.scene.packing.PackingScene` in LAMMPS (the same path as chain scenes).
 run_packing = run_lammps_scene
 
 
@@ -66,7 +66,7 @@ def run_equivalent(scene, progress=None) -> Result:
     """The 1D equivalent chain of a planar packing scene on the chain engine."""
     from dataclasses import replace
 
-    from .equivalents import equivalent_chain
+    from granlammps.build.equivalents import equivalent_chain
 
     require(scene.impact.kind == "planar" and scene.impact.theta_deg == 90.0, "impact",
             "a normal planar impact (theta_deg = 90) for the 1D equivalent chain; use --engine lammps", scene.impact.kind)

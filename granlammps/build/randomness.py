@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .errors import require
+from granlammps.errors import require
 
 DISTRIBUTIONS = ("uniform", "normal")
 
