@@ -27,7 +27,8 @@ import time
 
 import numpy as np
 
-from granlammps.engines.chain.solver import ChainSystem, rk4
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import rk4
 from granlammps.engines.chain.kernels import _accel
 from granlammps.engines.chain.verlet import verlet
 from granlammps.physics.materials import STEEL

@@ -24,7 +24,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core (NumPy's BLAS is not u
 
 import numpy as np  # noqa: E402
 
-from granlammps.engines.chain.solver import ChainSystem, rk4  # noqa: E402
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import rk4  # noqa: E402
 from granlammps.physics.materials import STEEL  # noqa: E402
 from granlammps.observe.observables import Observables  # noqa: E402
 from granlammps.scene.chain import ChainScene  # noqa: E402

@@ -31,7 +31,8 @@ import numpy as np
 
 from granlammps.physics import contact
 from granlammps.physics import timestep
-from granlammps.engines.chain.solver import ChainSystem, rk4
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import rk4
 from granlammps.errors import ScenarioError
 from granlammps.physics.materials import STEEL, material
 from granlammps.observe.observables import Observables

@@ -8,7 +8,7 @@
 user's would), keeps going after a failure, and writes
 ``{id: {"values": ..., "wall_s": ...}}`` atomically after each experiment, so
 an interrupted recording resumes where it stopped.  ``compare`` runs them again
-and prints, per value, whether it is bit-identical and otherwise its relative
+(``--resume`` keeps the runs of an interrupted comparison) and prints, per value, whether it is bit-identical and otherwise its relative
 change; it writes the comparison next to the snapshot (``*.compare.json``).
 """
 from __future__ import annotations
@@ -84,9 +84,11 @@ def record(path: Path, ids: list[str], work: Path) -> dict:
     return doc
 
 
-def compare(path: Path, ids: list[str], work: Path) -> dict:
+def compare(path: Path, ids: list[str], work: Path, resume: bool = False) -> dict:
     old = json.loads(path.read_text())
     new_path = path.with_suffix(".after.json")
+    if not resume:
+        new_path.unlink(missing_ok=True)
     new = record(new_path, ids, work)
     report = {"identical": 0, "changed": {}, "missing": [], "errors": {}}
     for eid in ids:
@@ -120,11 +122,15 @@ def main(argv=None) -> int:
     ap.add_argument("action", choices=("record", "compare"))
     ap.add_argument("snapshot", type=Path)
     ap.add_argument("--ids", default="", help="comma-separated experiment ids (default: every implemented one)")
+    ap.add_argument("--resume", action="store_true", help="compare: keep the runs of an interrupted comparison")
     ap.add_argument("--work", type=Path, default=None, help="output folder of the runs (default: a temporary one)")
     args = ap.parse_args(argv)
     ids = [i for i in args.ids.split(",") if i] or _implemented()
     work = args.work or Path(tempfile.mkdtemp(prefix="values-snapshot-"))
-    (record if args.action == "record" else compare)(args.snapshot, ids, work)
+    if args.action == "record":
+        record(args.snapshot, ids, work)
+    else:
+        compare(args.snapshot, ids, work, resume=args.resume)
     return 0
 
 

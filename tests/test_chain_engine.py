@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from granlammps.engines.chain.solver import ChainSystem, rk4
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import rk4
 from granlammps.engines import run
 from granlammps.observe.observables import Observables
 from granlammps.scene.chain import ChainScene

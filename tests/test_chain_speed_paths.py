@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from granlammps.engines.chain import kernels as chain_jit
-from granlammps.engines.chain.solver import ChainSystem, _CompiledForces, _Forces, rk4
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import _CompiledForces, _Forces, rk4
 from granlammps.errors import ScenarioError
 from granlammps.observe.observables import Observables
 from granlammps.scene.chain import ChainScene

@@ -7,7 +7,8 @@ import pytest
 
 from granlammps.physics import contact
 from granlammps.physics import timestep
-from granlammps.engines.chain.solver import ChainSystem, rk4
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import rk4
 from granlammps.errors import ScenarioError
 from granlammps.physics.materials import STEEL
 from granlammps.observe.observables import Observables

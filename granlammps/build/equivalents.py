@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granlammps.physics import contact
-from granlammps.engines.chain.solver import ChainSystem
+from granlammps.engines.chain.system import ChainSystem
 from granlammps.errors import require
 from granlammps.build.layers import LayerGeometry, layer_geometry
 from granlammps.scene.packing import PackingScene

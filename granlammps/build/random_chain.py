@@ -23,7 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from granlammps.physics import contact
-from granlammps.engines.chain.solver import ChainSystem
+from granlammps.engines.chain.system import ChainSystem
 from granlammps.errors import require
 from granlammps.physics.materials import STEEL, Material
 from granlammps.observe.observables import Observables

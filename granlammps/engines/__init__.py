@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import time
 
-from granlammps.engines.chain.solver import ChainSystem, rk4
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import rk4
 from granlammps.errors import require
 from granlammps.observe.observables import Observables
 from granlammps.results import Result, provenance

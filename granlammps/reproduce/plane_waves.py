@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granlammps.analysis.wavefront import Window, front, speed_force_coefficient
-from granlammps.engines.chain.solver import ChainSystem
+from granlammps.engines.chain.system import ChainSystem
 from granlammps.engines import run_chain_system, run_packing
 from granlammps.build.equivalents import equivalent_chain
 from granlammps.build.layers import layer_geometry

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from granlammps.physics import contact
-from granlammps.engines.chain.solver import ChainSystem
+from granlammps.engines.chain.system import ChainSystem
 from granlammps.errors import ScenarioError, require
 from granlammps.physics.materials import STEEL, Material, material
 from granlammps.observe.observables import Observables

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from granlammps.engines.chain.solver import _JIT_KNOWN_OUTPUTS, KERNELS, ChainSystem, _CompiledForces, _Forces, _progress, _Recorder
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.solver import _JIT_KNOWN_OUTPUTS, KERNELS, _CompiledForces, _Forces, _progress, _Recorder
 from granlammps.errors import require
 from granlammps.observe.observables import Observables
 
