@@ -2,9 +2,10 @@
 
     python benchmarks/stability.py [--quick] [--out benchmarks/out]
 
-Each case is built as a ChainSystem (dimensional, SI), its dt taken from
-granlammps.physics.timestep.suggest_dt, checked by check_dt, and run on the chain
-solver with the energy recorded; a second attempt with the thesis' dt = 1e-7 s
+Each case is a ChainScene (SI) run through ``granlammps.run``, its dt taken from
+granlammps.physics.timestep.suggest_dt and checked by check_dt, with the energy
+recorded (the two dimer cases have second-neighbour contacts, which no scene
+describes yet: they are ChainSystems integrated by the chain engine directly); a second attempt with the thesis' dt = 1e-7 s
 shows whether a fixed dt would have been refused (above the stability limit),
 warned about (above the accuracy fraction) or accepted.  Cases:
 
@@ -25,18 +26,21 @@ import argparse
 import json
 import time
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from granlammps.physics import contact
-from granlammps.physics import timestep
-from granlammps.engines.chain.system import ChainSystem
-from granlammps.engines.chain.solver import rk4
-from granlammps.errors import ScenarioError
-from granlammps.physics.materials import STEEL, material
-from granlammps.observe.observables import Observables
+import granlammps
+from granlammps.analysis.drift import energy_drift
 from granlammps.build.randomness import random_factors, realization_rngs
+from granlammps.engines.chain.solver import integrate
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.table import contact_table
+from granlammps.errors import ScenarioError
+from granlammps.observe import Energy, Every
+from granlammps.physics import contact, timestep
+from granlammps.physics.materials import STEEL, material
 from granlammps.scene.chain import ChainScene
 
 R = 5e-3
@@ -59,7 +63,7 @@ def dimer(n: int, eps: float, alpha: float, v0: float = 1.0) -> ChainSystem:
 
 
 def cases(quick: bool):
-    """(name, ChainSystem or a callable raising the refusal, duration [s], note)."""
+    """(name, ChainScene or ChainSystem, duration [s], note)."""
     out = [
         ("dimer-eps0.001", dimer(100, 0.001, 0.6436), 1.0e-3, "tiny intruders: light beads 1000x lighter"),
         ("dimer-alpha1.28", dimer(100, 0.07107, 1.28), 1.0e-3, "alpha near alpha_max = 1.287"),
@@ -69,29 +73,24 @@ def cases(quick: bool):
     mats = [steel if i % 2 == 0 else ptfe for i in range(n)]
     ps = ChainScene(radii=np.full(n, R), masses=[4 / 3 * np.pi * R**3 * m.rho for m in mats],
                     E=[m.E for m in mats], nu=[m.nu for m in mats], impact_velocity=1.0, dt=1.0, steps=1)
-    out.append(("ptfe-steel", ps.to_system(), 4e-3, "E ratio 400, alternating steel/PTFE"))
+    out.append(("ptfe-steel", ps, 4e-3, "E ratio 400, alternating steel/PTFE"))
     for v in (10.0, 100.0):
         sc = ChainScene.uniform(n, radius=R, impact_velocity=v, duration=1e-3)
-        out.append((f"impact-{v:g}", sc.to_system(), 1.0e-3 * v ** -0.2, f"ordered steel chain struck at {v:g} m/s"))
+        out.append((f"impact-{v:g}", sc, 1.0e-3 * v ** -0.2, f"ordered steel chain struck at {v:g} m/s"))
     sc = ChainScene.uniform(200, radius=R, impact_velocity=1.0, duration=1e-3)
-    sc.masses = sc.masses * random_factors(realization_rngs(99, 1)[0], 200, 0.99)
-    out.append(("mass-eps0.99", sc.to_system(), 3e-3, f"uniform mass eps=0.99, min mass {sc.masses.min() / sc.masses.max():.3g} of max"))
+    sc = replace(sc, masses=sc.masses * random_factors(realization_rngs(99, 1)[0], 200, 0.99))
+    out.append(("mass-eps0.99", sc, 3e-3, f"uniform mass eps=0.99, min mass {sc.masses.min() / sc.masses.max():.3g} of max"))
     long_steps = 100_000 if quick else 1_000_000
     sc = ChainScene.uniform(100, radius=R, impact_velocity=1.0, duration=1e-3)
-    out.append(("ordered-1e6" if not quick else "ordered-1e5", sc.to_system(), long_steps * timestep.suggest_dt(sc),
+    out.append(("ordered-1e6" if not quick else "ordered-1e5", sc, long_steps * timestep.suggest_dt(sc),
                 f"{long_steps} steps of an ordered chain (free ends: reflections, then the end beads leave)"))
     # held together by its end loads, a precompressed chain stays together (contacts keep working) for the whole
     # run: the pulse reflects back and forth, the long-run test that free ends cannot give
     sc = ChainScene.uniform(100, radius=R, impact_velocity=1.0, duration=1e-3, precompression=1e-6)
     name = "precompressed-1e6" if not quick else "precompressed-1e5"
-    out.append((name, sc.to_system(), long_steps * timestep.suggest_dt(sc),
+    out.append((name, sc, long_steps * timestep.suggest_dt(sc),
                 f"{long_steps} steps, delta0 = 1 um, end loads: waves bounce between the ends throughout"))
     return out
-
-
-def _drift(res) -> float:
-    e = res["ke"][0] + res["pe"][0]
-    return float(np.max(np.abs(e - e[0])) / e[0])
 
 
 def attempt(system, dt) -> tuple[str, str]:
@@ -106,17 +105,29 @@ def attempt(system, dt) -> tuple[str, str]:
     return ("warned", msgs[0]) if msgs else ("accepted", "")
 
 
-def run_case(name, system, duration, note):
+def _table(case):
+    """What the dt rule reads: the scene itself, or the table of a hand-made ChainSystem."""
+    return contact_table(case) if isinstance(case, ChainSystem) else case
+
+
+def _run(case, dt: float, steps: int, observers) -> dict:
+    """A scene through granlammps.run; a ChainSystem (no scene describes it) on the chain engine itself."""
+    if isinstance(case, ChainSystem):
+        return integrate(case, dt, steps, observers)
+    return granlammps.run(replace(case, dt=dt, steps=steps, observers=observers), "chain").arrays
+
+
+def run_case(name, case, duration, note):
+    system = _table(case)
     dt = timestep.suggest_dt(system)
     timestep.check_dt(system, dt)
     steps = max(1, int(round(duration / dt)))
-    obs = Observables(every=max(1, steps // 2000), energy=True)
     t0 = time.perf_counter()
-    res = rk4(system, dt, steps, obs)
+    res = _run(case, dt, steps, (Energy(Every(max(1, steps // 2000))),))
     wall = time.perf_counter() - t0
     e = res["ke"][0] + res["pe"][0]
     finite = bool(np.all(np.isfinite(e)))
-    drift = _drift(res) if finite else float("inf")
+    drift = energy_drift(res) if finite else float("inf")
     thesis, msg = attempt(system, THESIS_DT)
     return {
         "case": name, "outcome": "stable" if finite and drift < 1e-2 else "unstable",

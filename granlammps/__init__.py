@@ -1,3 +1,16 @@
-"""granlammps: stress waves in granular crystals (Hertz contacts) with LAMMPS and an RK4 chain solver."""
+"""granlammps: stress waves in granular crystals (Hertz contacts) with LAMMPS and an RK4 chain solver.
 
-__version__ = "0.1.0"
+The public face::
+
+    from granlammps import ChainScene, PackingScene, Ensemble, run, load_results
+    from granlammps.observe import ParticleVelocity, PeakForce, Energy, Every, At, AtEnd
+"""
+
+__version__ = "0.2.0"
+
+from granlammps.engines import run  # noqa: E402
+from granlammps.results import Result, load_results  # noqa: E402
+from granlammps.scene import ChainRandomness, ChainScene, Ensemble, Impact, PackingScene, load_scene  # noqa: E402
+
+__all__ = ["run", "Result", "load_results", "ChainScene", "ChainRandomness", "PackingScene", "Impact", "Ensemble",
+           "load_scene", "__version__"]

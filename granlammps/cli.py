@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from granlammps.errors import ScenarioError
+from granlammps.scene.ensemble import Ensemble
 
 
 def _rank() -> int:
@@ -24,10 +25,9 @@ def _rank() -> int:
 
 
 def _comm():
-    from granlammps.engines.lammps.runner import load_lammps
+    from granlammps.engines import world
 
-    MPI, _ = load_lammps()
-    return MPI.COMM_WORLD
+    return world()
 
 
 def _say(*args) -> None:
@@ -47,19 +47,20 @@ def cmd_demo(args) -> int:
 
 def cmd_run(args) -> int:
     from granlammps.engines import run
-    from granlammps.scene.chain import load_scene
+    from granlammps.scene.files import load_scene
 
     scene = load_scene(args.scene)
     out = Path(args.out)
     workdir = out / f"{scene.name}-lammps" if args.engine == "lammps" else None
     comm = _comm() if args.engine == "lammps" else None
-    result = run(scene, args.engine, workdir=workdir, comm=comm, progress=None)
+    store = out / f"{scene.name}-members" if isinstance(scene, Ensemble) else None
+    result = run(scene, args.engine, workdir=workdir, comm=comm, progress=None, store=store)
     if _rank() == 0:
         path = result.save(out / f"{scene.name}.{args.engine}.h5")
         prov = result.provenance
-        size = getattr(scene, "n", None) or scene.packing.n
-        print(f"{scene.name}: {size} spheres, {scene.steps} steps of {scene.dt:.3g} s on {args.engine} "
-              f"({prov['ranks']} rank(s)), {prov['wall_s']:.2f} s wall")
+        members = f" x {scene.realizations} members" if isinstance(scene, Ensemble) else ""
+        print(f"{scene.name}: {scene.span().n_particles} spheres{members}, {scene.steps} steps of {scene.dt:.3g} s "
+              f"on {args.engine} ({prov['ranks']} rank(s)), {prov['wall_s']:.2f} s wall")
         print(f"result: {path}")
     return 0
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from granlammps.engines import run
-from granlammps.observe.observables import Observables
+from granlammps.observe import Every, ParticleVelocity, PeakForce, Snapshot
 from granlammps.plots import new_figure, velocity_histories
 from granlammps.results import save_results
 from granlammps.scene.chain import ChainScene
@@ -20,9 +20,10 @@ N_BEADS, DURATION_S, DT_S = 100, 1.2e-3, 5e-8
 
 
 def demo_scene() -> ChainScene:
-    obs = Observables(every=20, velocity_beads=(0, 20, 40, 60, 80), peak_force=True, peak_every=20, histories=True)
+    every = Every(20)
+    obs = (ParticleVelocity(every, particles=(0, 20, 40, 60, 80)), PeakForce(every), Snapshot(every))
     return ChainScene.uniform(N_BEADS, radius=5e-3, impact_velocity=1.0, duration=DURATION_S, dt=DT_S,
-                              observables=obs, name="demo-steel-chain")
+                              observers=obs, name="demo-steel-chain")
 
 
 def demo(out: Path, comm=None) -> dict:
@@ -41,7 +42,7 @@ def demo(out: Path, comm=None) -> dict:
 
 def _figure(scene: ChainScene, chain, lmp):
     fig, (ax1, ax2) = new_figure(2, 1, width=6.0)
-    velocity_histories(chain["time"], chain["velocity"][0], lmp["velocity"][0], scene.observables.velocity_beads, ax=ax1)
+    velocity_histories(chain["time"], chain["velocity"][0], lmp["velocity"][0], chain["velocity_beads"], ax=ax1)
     ax1.set_title("bead velocities: chain RK4 (lines), LAMMPS (markers)")
     x_mm = scene.positions * 1e3
     for t_ms in (0.3, 0.6, 0.9):

@@ -37,6 +37,8 @@ class Result:
     scene: str
     arrays: dict[str, np.ndarray]
     provenance: dict = field(default_factory=dict)
+    #: array name -> units (from the observers); stored as each dataset's ``units`` attribute
+    units: dict[str, str] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.arrays[name]
@@ -64,13 +66,27 @@ class Result:
         grp.attrs["provenance"] = json.dumps(self.provenance, sort_keys=True, default=_jsonable)
         arrays = grp.create_group("arrays")
         for name, arr in self.arrays.items():
-            arrays.create_dataset(name, data=np.asarray(arr))
+            ds = arrays.create_dataset(name, data=np.asarray(arr))
+            if name in self.units:
+                ds.attrs["units"] = self.units[name]
 
     @classmethod
     def _read(cls, grp) -> "Result":
         arrays = {name: ds[()] for name, ds in grp["arrays"].items()}
+        units = {name: str(ds.attrs["units"]) for name, ds in grp["arrays"].items() if "units" in ds.attrs}
         return cls(engine=str(grp.attrs["engine"]), scene=str(grp.attrs["scene"]), arrays=arrays,
-                   provenance=json.loads(grp.attrs["provenance"]))
+                   provenance=json.loads(grp.attrs["provenance"]), units=units)
+
+    @classmethod
+    def stack(cls, results: list["Result"], shared: set[str]) -> "Result":
+        """One Result of several members' results: arrays concatenated along the batch axis,
+        except the ``shared`` ones (time axes, index arrays), taken from the first."""
+        first = results[0]
+        arrays = {name: arr if name in shared else np.concatenate([r.arrays[name] for r in results])
+                  for name, arr in first.arrays.items()}
+        prov = dict(first.provenance, members=len(results),
+                    wall_s=float(sum(r.provenance.get("wall_s", 0.0) for r in results)))
+        return cls(engine=first.engine, scene=first.scene, arrays=arrays, provenance=prov, units=dict(first.units))
 
 
 def save_results(path: str | Path, results: dict[str, Result], attrs: dict | None = None) -> Path:

@@ -1,95 +1,138 @@
-"""The compiled chain kernel against the pure-NumPy reference: same arithmetic, same arrays, bit for bit."""
+"""The compiled chain kernel against the pure-NumPy reference: same arithmetic, same arrays, bit for bit.
+
+These are the chain engine's own tests (kernel internals), so they call
+:func:`granlammps.engines.chain.solver.integrate` directly on hand-made batches.
+"""
 
 import numpy as np
 import pytest
 
-from granlammps.engines.chain import kernels as chain_jit
+from granlammps.engines.chain import kernels
+from granlammps.engines.chain.recorder import span_of
+from granlammps.engines.chain.reference import CompiledForces, Forces
+from granlammps.engines.chain.solver import integrate
 from granlammps.engines.chain.system import ChainSystem
-from granlammps.engines.chain.solver import _CompiledForces, _Forces, rk4
 from granlammps.errors import ScenarioError
-from granlammps.observe.observables import Observables
-from granlammps.scene.chain import ChainScene
+from granlammps.observe import (At, AtEnd, ContactForce, Energy, Every, LayerVelocity, Momentum, ParticleVelocity,
+                                PeakForce, PeakKE, Snapshot, Virial)
+from granlammps.observe.observers import validate_all
 
-pytestmark = pytest.mark.skipif(not chain_jit.AVAILABLE, reason="numba not installed")
+pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not installed")
 
-ALL = Observables(every=7, peak_every=3, velocity_beads=(0, 5, 39), contact_forces=(1, 20, 38), peak_force=True,
-                  peak_ke=True, energy=True, histories=True)
+M, K, DT = 4.1e-3, 8.6e9, 1e-7  # steel bead of R = 5 mm [kg], its Hertz stiffness [N/m^1.5], step [s]
 
 
-def _batch(nonlocal_: bool, precompressed: bool) -> ChainSystem:
-    """Three random-mass chains of 40 beads; optional second neighbours, gaps and precompression."""
-    base = ChainScene.uniform(40, duration=1e-4, dt=1e-7, precompression=2e-7 if precompressed else 0.0).to_system()
+def _batch(nonlocal_: bool, precompressed: bool, n: int = 40) -> ChainSystem:
+    """Three random-mass, random-stiffness chains of n beads; optional second neighbours, gaps and precompression."""
     rng = np.random.default_rng(5)
-    masses = base.masses * (1 + 0.6 * rng.uniform(-1, 1, (3, 40)))
-    delta0 = base.delta0 - (0.0 if precompressed else rng.uniform(0, 2e-7, (3, 39)))  # random small gaps
-    extra = dict(k2=0.3 * base.k[:, :-1], delta0_2=-2e-6) if nonlocal_ else {}
-    return ChainSystem(masses=masses, k=base.k * (1 + 0.2 * rng.uniform(-1, 1, (3, 39))), delta0=delta0,
-                       v0=np.array([[1.0] + [0.0] * 39, [2.0] + [0.0] * 39, [0.5] + [0.0] * 39]),
-                       end_load=base.end_load, **extra)
+    d0 = 2e-7 if precompressed else 0.0
+    delta0 = d0 - (0.0 if precompressed else rng.uniform(0, 2e-7, (3, n - 1)))  # random small gaps
+    extra = dict(k2=np.full((3, n - 2), 0.3 * K), delta0_2=-2e-6) if nonlocal_ else {}
+    v0 = np.zeros((3, n))
+    v0[:, 0] = [1.0, 2.0, 0.5]
+    return ChainSystem(masses=M * (1 + 0.6 * rng.uniform(-1, 1, (3, n))), k=K * (1 + 0.2 * rng.uniform(-1, 1, (3, n - 1))),
+                       delta0=delta0, v0=v0, end_load=np.full(3, K * d0**1.5), **extra)
 
 
+def _all(every: int = 7, peak: int = 3, n: int = 40) -> tuple:
+    return (ParticleVelocity(Every(every), particles=(0, 5, n - 1)), ContactForce(Every(every), contacts=(1, 20, n - 2)),
+            Energy(Every(every)), Momentum(Every(every)), Virial(Every(every)), Snapshot(Every(every)),
+            PeakForce(Every(peak)), PeakKE(Every(peak)))
+
+
+def _both(system, steps, observers, integrator="rk4"):
+    obs = validate_all(observers, span_of(system, DT, steps))
+    ref = integrate(system, DT, steps, obs, integrator=integrator, kernel="numpy")
+    fast = integrate(system, DT, steps, obs, integrator=integrator, kernel="numba")
+    assert set(ref) == set(fast)
+    for key in ref:
+        assert ref[key].dtype == fast[key].dtype and np.array_equal(ref[key], fast[key]), key
+    return fast
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
 @pytest.mark.parametrize("nonlocal_", [False, True])
 @pytest.mark.parametrize("precompressed", [False, True])
-def test_compiled_and_numpy_paths_agree_bit_for_bit(nonlocal_, precompressed):
+def test_compiled_and_numpy_paths_agree_bit_for_bit(integrator, nonlocal_, precompressed):
     # both paths do the same IEEE operations in the same order (no fastmath, no FMA contraction),
     # so every recorded array must be identical, not merely close
-    system = _batch(nonlocal_, precompressed)
-    ref = rk4(system, 1e-7, 1000, ALL, kernel="numpy")
-    fast = rk4(system, 1e-7, 1000, ALL, kernel="numba")
-    assert set(ref) == set(fast)
-    assert np.max(ref["peak_force"]) > 10.0  # the pulse did load the contacts (the comparison is not of zeros)
-    for key in ref:
-        assert np.array_equal(ref[key], fast[key]), key
+    out = _both(_batch(nonlocal_, precompressed), 1000, _all(), integrator)
+    assert np.max(out["peak_force"]) > 1.0  # the pulse did load the contacts (the comparison is not of zeros)
+    assert out["velocity"].shape == (3, 1000 // 7 + 1, 3) and np.array_equal(out["time"], np.arange(0, 1001, 7) * DT)
 
 
-def test_peak_only_plan_runs_the_kernel_in_one_piece_and_agrees():
-    # nothing sampled: the compiled path calls the recorder at the first and last step only
-    # and keeps the running peaks itself, at every peak_every-th step
+@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
+def test_each_observer_records_at_its_own_trigger_bit_for_bit(integrator):
+    # two Every(k) schedules, At and AtEnd: copies (in the kernel) and reductions (in NumPy) at their own steps
+    steps = 600
+    times = (0.0, 123 * DT, 455.2 * DT, steps * DT)
+    obs = (ParticleVelocity(Every(3), particles=(0, 9, 39)), ContactForce(Every(25), contacts=(0, 38)),
+           Snapshot(At(times)), Energy(Every(25)), Momentum(AtEnd()), Virial(At(times[1:3])), PeakForce(Every(2)))
     system = _batch(True, False)
-    obs = Observables(every=10, peak_every=4, peak_force=True, peak_ke=True)
-    ref = rk4(system, 1e-7, 999, obs, kernel="numpy")
-    fast = rk4(system, 1e-7, 999, obs, kernel="numba")
-    for key in ("peak_force", "peak_force_time", "peak_ke"):
-        assert np.array_equal(ref[key], fast[key]), key
-    # peak times lie on the peak_every grid (or at the last step)
-    t = fast["peak_force_time"] / 1e-7
-    assert np.all((np.round(t) % 4 == 0) | (np.round(t) == 999))
+    out = _both(system, steps, obs, integrator)
+    assert "time" not in out  # schedules differ: one time axis per history
+    assert np.array_equal(out["velocity_time"], np.arange(0, steps + 1, 3) * DT)
+    assert np.array_equal(out["contact_force_time"], np.arange(0, steps + 1, 25) * DT)
+    assert np.array_equal(out["u_history_time"], np.array([0, 123, 455, steps]) * DT)
+    assert out["momentum"].shape == (3, 1) and out["virial"].shape == (3, 2)
+    # the last snapshot is the state after the final step: it equals a run that only records AtEnd
+    end = integrate(system, DT, steps, validate_all((Snapshot(AtEnd()),), span_of(system, DT, steps)),
+                    integrator=integrator)
+    assert np.array_equal(out["u_history"][:, -1], end["u_history"][:, 0])
+    assert np.array_equal(out["v_history"][:, 0], system.v0)  # step 0: the initial state
+    # momentum of free chains: the impacts' sum, exact up to round-off (measured 1.6e-15 relative)
+    p0 = np.sum(system.masses * system.v0, axis=1)
+    assert np.max(np.abs(out["momentum"][:, 0] / p0 - 1)) < 2e-14
+
+
+def test_recording_does_not_perturb_the_trajectory():
+    # the same run with and without histories ends in the same state, bit for bit
+    system = _batch(False, False)
+    end = validate_all((Snapshot(AtEnd()),), span_of(system, DT, 500))
+    with_hist = validate_all((Snapshot(AtEnd()),) + _all()[:4], span_of(system, DT, 500))
+    a = integrate(system, DT, 500, end)
+    b = integrate(system, DT, 500, with_hist)
+    assert np.array_equal(a["u_history"], b["u_history"]) and np.array_equal(a["v_history"], b["v_history"])
+
+
+def test_peak_only_runs_the_kernel_in_one_piece_and_agrees():
+    # nothing but peaks: one compiled call keeps the running peaks at every 4th step
+    system = _batch(True, False)
+    out = _both(system, 999, (PeakForce(Every(4)), PeakKE(Every(4))))
+    assert set(out) == {"peak_force", "peak_force_time", "peak_ke"}
+    t = np.round(out["peak_force_time"] / DT)
+    assert np.all(t % 4 == 0)  # peak times lie on the sampling grid
 
 
 def test_compiled_forces_equal_numpy_forces():
     system = _batch(True, True)
     u = np.random.default_rng(1).normal(scale=1e-6, size=system.shape)
-    a, b = _Forces(system), _CompiledForces(system)
+    a, b = Forces(system), CompiledForces(system)
     assert np.array_equal(a(u), b(u))
     for name in ("d", "f", "d2", "f2"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert np.array_equal(a.potential(u), b.potential(u))
 
 
-def test_unknown_kernel_is_refused():
+def test_unknown_kernel_integrator_and_observers_are_refused():
+    system = _batch(False, False)
+    obs = validate_all(_all(), span_of(system, DT, 10))
     with pytest.raises(ScenarioError, match="kernel"):
-        rk4(_batch(False, False), 1e-7, 10, ALL, kernel="fortran")
-
-
-@pytest.mark.parametrize("nonlocal_", [False, True])
-def test_verlet_compiled_and_numpy_paths_agree_bit_for_bit(nonlocal_):
-    from granlammps.engines.chain.verlet import verlet
-
-    system = _batch(nonlocal_, True)
-    ref = verlet(system, 1e-7, 1000, ALL, kernel="numpy")
-    fast = verlet(system, 1e-7, 1000, ALL, kernel="numba")
-    assert np.max(ref["peak_force"]) > 1.0
-    for key in ref:
-        assert np.array_equal(ref[key], fast[key]), key
+        integrate(system, DT, 10, obs, kernel="fortran")
+    with pytest.raises(ScenarioError, match="integrator"):
+        integrate(system, DT, 10, obs, integrator="euler")
+    with pytest.raises(ScenarioError, match="observe.peak_force.refine"):
+        integrate(system, DT, 10, (PeakForce(Every(1), refine=True),))
+    with pytest.raises(ScenarioError, match="layer_velocity.*chain engine"):
+        integrate(system, DT, 10, (LayerVelocity(Every(1), layers=(0,)),))
 
 
 def test_verlet_and_rk4_converge_to_the_same_trajectory():
     # two schemes, one solution: Verlet's error is O(dt^2), so at dt = 2.5e-8 s the peak forces agree
     # with RK4's to ~1e-6 (benchmarks/README.md: Verlet peak-force error 5e-6 at 1e-7 s, order 2)
-    from granlammps.engines.chain.verlet import verlet
-
-    scene = ChainScene.uniform(60, duration=8e-4, dt=2.5e-8)
-    obs = Observables(every=10**6, peak_force=True)
-    a = rk4(scene.to_system(), scene.dt, scene.steps, obs)["peak_force"][0][5:35]
-    b = verlet(scene.to_system(), scene.dt, scene.steps, obs)["peak_force"][0][5:35]
+    n, dt, steps = 60, 2.5e-8, 32000
+    system = ChainSystem(masses=np.full((1, n), M), k=K, delta0=0.0, v0=np.r_[1.0, np.zeros(n - 1)][None])
+    obs = (PeakForce(Every(1)),)
+    a = integrate(system, dt, steps, obs)["peak_force"][0][5:35]
+    b = integrate(system, dt, steps, obs, integrator="verlet")["peak_force"][0][5:35]
     assert np.max(np.abs(a - b) / a) < 2e-6

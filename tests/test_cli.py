@@ -67,11 +67,13 @@ def test_crosscheck_chain_quick(tmp_path):
     assert doc["provenance"]["lammps"]["lammps_version"] and doc["provenance"]["chain"]["engine"] == "chain"
 
 
+CHAIN = ('[chain]\nn_beads = 20\nradius_m = 5e-3\nmaterial = "steel"\nimpact_velocity_m_per_s = 1.0\n'
+         '[time]\nduration_s = 2e-4\ndt_s = 5e-8\n')
+
+
 def test_run_scene_file_both_engines(tmp_path):
     scene = tmp_path / "s.toml"
-    scene.write_text('name = "s"\n[chain]\nn_beads = 20\nradius_m = 5e-3\nmaterial = "steel"\n'
-                     'impact_velocity_m_per_s = 1.0\n[time]\nduration_s = 2e-4\ndt_s = 5e-8\n'
-                     '[observables]\nevery = 20\nvelocity_beads = [0, 10]\n')
+    scene.write_text('name = "s"\n' + CHAIN + '[[observe]]\nkind = "velocity"\nparticles = [0, 10]\nevery = 20\n')
     for engine in ("chain", "lammps"):
         proc = granlammps("run", str(scene), "--engine", engine, "--out", str(tmp_path))
         assert proc.returncode == 0, proc.stderr
@@ -79,6 +81,34 @@ def test_run_scene_file_both_engines(tmp_path):
     v_c, v_l = res["chain"]["velocity"], res["lammps"]["velocity"]
     assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 1e-3
     assert (tmp_path / "s-lammps" / "in.s.lmp").exists()
+
+
+@pytest.mark.parametrize("engine", ["chain", "lammps"])
+def test_observe_tables_give_the_arrays_of_the_legacy_table(tmp_path, engine):
+    legacy = ('[observables]\nevery = 20\npeak_every = 4\nvelocity_beads = [0, 10]\ncontact_forces = [5]\n'
+              'energy = true\npeak_force = true\n')
+    tables = ('[[observe]]\nkind = "velocity"\nparticles = [0, 10]\nevery = 20\n'
+              '[[observe]]\nkind = "contact_force"\ncontacts = [5]\nevery = 20\n'
+              '[[observe]]\nkind = "energy"\nevery = 20\n'
+              '[[observe]]\nkind = "peak_force"\nevery = 4\n')
+    for name, obs in (("legacy", legacy), ("tables", tables)):
+        (tmp_path / f"{name}.toml").write_text(f'name = "{name}"\n' + CHAIN + obs)
+        proc = granlammps("run", str(tmp_path / f"{name}.toml"), "--engine", engine, "--out", str(tmp_path))
+        assert proc.returncode == 0, proc.stderr
+    a, b = (load_results(tmp_path / f"{name}.{engine}.h5")["result"] for name in ("legacy", "tables"))
+    assert set(a.arrays) == set(b.arrays) >= {"time", "velocity", "contact_force", "ke", "pe", "peak_force"}
+    for name in a.arrays:
+        assert np.array_equal(a[name], b[name]), name
+    assert a.units == b.units
+
+
+def test_bad_observe_table_exits_2_naming_the_field(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\n' + CHAIN + '[[observe]]\nkind = "velocity"\nparticles = [0, 20]\nevery = 20\n')
+    proc = granlammps("run", str(bad), "--out", str(tmp_path))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "observe.velocity.particles" in lines[0] and "[0, 19]" in lines[0], lines
 
 
 def test_demo(tmp_path):

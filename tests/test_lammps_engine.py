@@ -8,10 +8,11 @@ import pytest
 
 from granlammps.physics import contact
 from granlammps.engines import run
-from granlammps.errors import LammpsUnavailableError
+from granlammps.errors import LammpsUnavailableError, ScenarioError
 from granlammps.engines.lammps.deck import data_file_text, render_deck
+from granlammps.engines.lammps.particles import particles_of
 from granlammps.physics.materials import STEEL, material
-from granlammps.observe.observables import Observables
+from granlammps.observe import ContactForce, Energy, Every, ParticleVelocity, PeakForce, Snapshot
 from granlammps.scene.chain import ChainScene
 
 
@@ -20,13 +21,13 @@ def _rel_diff(a, b):
 
 
 def test_lammps_agrees_with_chain_solver():
-    obs = Observables(every=40, velocity_beads=tuple(range(0, 40, 3)), contact_forces=(10, 20), peak_force=True,
-                      peak_every=40, energy=True)
-    scene = ChainScene.uniform(40, duration=5e-4, dt=2.5e-8, observables=obs)
+    hist = (ParticleVelocity(Every(40), particles=tuple(range(0, 40, 3))), ContactForce(Every(40), contacts=(10, 20)),
+            Energy(Every(40)))
+    scene = ChainScene.uniform(40, duration=5e-4, dt=2.5e-8, observers=hist)
     # LAMMPS: peaks sampled every 40 steps, refined by a parabola (granlammps.observe.peaks);
     # chain: exact per-step peaks
-    lmp = run(replace(scene, observables=replace(obs, peak_refine=True)), "lammps")
-    chain = run(replace(scene, observables=replace(obs, peak_every=1)), "chain")
+    lmp = run(replace(scene, observers=hist + (PeakForce(Every(40), refine=True),)), "lammps")
+    chain = run(replace(scene, observers=hist + (PeakForce(Every(1)),)), "chain")
     # both engines' errors at dt = t_contact/1200 are ~1e-5 (velocity Verlet, O(dt^2))
     assert _rel_diff(lmp["velocity"], chain["velocity"]) < 1e-3
     assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 1e-3
@@ -46,9 +47,9 @@ def test_two_materials_mix_like_the_contact_law():
     t_c = contact.contact_duration(k, contact.effective_mass(*masses), 1.0)
     dt = t_c / 2000
     steps = int(1.5 * t_c / dt)
-    obs = Observables(every=10, velocity_beads=(0, 1), contact_forces=(0,))
+    obs = (ParticleVelocity(Every(10), particles=(0, 1)), ContactForce(Every(10), contacts=(0,)))
     scene = ChainScene(radii=radii, masses=masses, E=[STEEL.E, ptfe.E], nu=[STEEL.nu, ptfe.nu],
-                       impact_velocity=1.0, dt=dt, steps=steps, observables=obs)
+                       impact_velocity=1.0, dt=dt, steps=steps, observers=obs)
     lmp, chain = run(scene, "lammps"), run(scene, "chain")
     assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 1e-4
     m0, m1 = masses
@@ -61,16 +62,16 @@ def test_two_materials_mix_like_the_contact_law():
 def test_lammps_energy_error_is_second_order():
     errs = []
     for dt in (1e-7, 5e-8):
-        obs = Observables(every=int(round(1e-6 / dt)), energy=True)
-        res = run(ChainScene.uniform(30, duration=3e-4, dt=dt, observables=obs), "lammps")
+        obs = (Energy(Every(int(round(1e-6 / dt)))),)
+        res = run(ChainScene.uniform(30, duration=3e-4, dt=dt, observers=obs), "lammps")
         e = res["ke"][0] + res["pe"][0]
         errs.append(np.max(np.abs(e - e[0])) / e[0])
     assert errs[0] / errs[1] == pytest.approx(4.0, rel=0.15)  # velocity Verlet: O(dt^2)
 
 
 def test_dump_histories_read_back_with_mdanalysis(tmp_path):
-    obs = Observables(every=20, histories=True)
-    scene = ChainScene.uniform(20, duration=2e-4, dt=5e-8, observables=obs)
+    obs = (Snapshot(Every(20)),)
+    scene = ChainScene.uniform(20, duration=2e-4, dt=5e-8, observers=obs)
     lmp = run(scene, "lammps", workdir=tmp_path)
     chain = run(scene, "chain")
     assert (tmp_path / "traj.dump").exists()
@@ -85,7 +86,7 @@ def test_data_file_reproduces_the_scene_exactly():
     radii = base.radii * np.array([1.0, 0.7, 1.3, 0.9, 1.1])
     scene = ChainScene(radii=radii, masses=base.masses, E=base.E, nu=base.nu, impact_velocity=0.123456789,
                        dt=1e-7, steps=10)
-    p = scene.to_particles()
+    p = particles_of(scene)
     text = data_file_text(p, "t")
     atoms = text.split("Atoms # sphere")[1].split("Velocities")[0].split()
     atoms = np.array(atoms, float).reshape(-1, 7)
@@ -97,8 +98,8 @@ def test_data_file_reproduces_the_scene_exactly():
 
 
 def test_deck_has_the_contact_model_and_nothing_unrequested():
-    scene = ChainScene.uniform(5, dt=1e-7, duration=1e-6, observables=Observables(velocity_beads=(1,)))
-    deck = render_deck(scene.to_particles(), scene.observables, scene.dt, scene.steps, "x", "x").text
+    scene = ChainScene.uniform(5, dt=1e-7, duration=1e-6, observers=(ParticleVelocity(Every(10), particles=(1,)),))
+    deck = render_deck(particles_of(scene), scene.observers, scene.dt, scene.steps, "x", "x").text
     assert "units           si" in deck and "atom_style      sphere" in deck and "comm_modify     vel yes" in deck
     assert re.search(r"pair_coeff\s+1 1 hertz/material 200000000000 0.0 0.29999999999999999 "
                      r"tangential linear_nohistory 0.0 0.0", deck)
@@ -110,8 +111,8 @@ def test_random_modulus_per_bead_is_refused_for_lammps():
     base = ChainScene.uniform(100)
     scene = ChainScene(radii=base.radii, masses=base.masses, E=np.linspace(150e9, 250e9, 100), nu=base.nu,
                        impact_velocity=1.0, dt=1e-7, steps=10)
-    with pytest.raises(Exception, match="chain engine"):
-        scene.to_particles()
+    with pytest.raises(ScenarioError, match="chain engine"):
+        particles_of(scene)
 
 
 def test_missing_lammps_says_how_to_install(monkeypatch):
@@ -123,11 +124,11 @@ def test_missing_lammps_says_how_to_install(monkeypatch):
 
 
 def test_observed_run_keeps_a_short_log_and_a_single_run_the_full_one(tmp_path):
-    obs = Observables(every=2, velocity_beads=(1,))
-    scene = ChainScene.uniform(5, duration=1e-6, dt=1e-8, observables=obs)  # 100 steps, 50 stops
+    obs = (ParticleVelocity(Every(2), particles=(1,)),)
+    scene = ChainScene.uniform(5, duration=1e-6, dt=1e-8, observers=obs)  # 100 steps, 50 stops
     run(scene, "lammps", workdir=tmp_path / "observed")
     log = (tmp_path / "observed" / "log.lammps").read_text()
     assert "granlammps: ran 100 steps in 50 chunks" in log and log.count("Loop time") <= 1
-    run(replace(scene, observables=Observables()), "lammps", workdir=tmp_path / "single")
+    run(replace(scene, observers=()), "lammps", workdir=tmp_path / "single")
     single = (tmp_path / "single" / "log.lammps").read_text()
     assert "chunks" not in single and single.count("Loop time") == 2  # run 0 + the one run of 100 steps

@@ -11,8 +11,11 @@ from granlammps.results import Result
 
 MPIRUN = Path(sys.executable).parent / "mpirun"
 SCENE = ('name = "mpi"\n[chain]\nn_beads = 60\nradius_m = 5e-3\nmaterial = "steel"\nimpact_velocity_m_per_s = 1.0\n'
-         '[time]\nduration_s = 4e-4\ndt_s = 5e-8\n[observables]\nevery = 40\npeak_every = 40\n'
-         'velocity_beads = [0, 20, 40]\ncontact_forces = [30]\npeak_force = true\nenergy = true\n')
+         '[time]\nduration_s = 4e-4\ndt_s = 5e-8\n'
+         '[[observe]]\nkind = "velocity"\nparticles = [0, 20, 40]\nevery = 40\n'
+         '[[observe]]\nkind = "contact_force"\ncontacts = [30]\nevery = 40\n'
+         '[[observe]]\nkind = "peak_force"\nevery = 40\n'
+         '[[observe]]\nkind = "energy"\nevery = 40\n')
 
 
 @pytest.mark.mpi

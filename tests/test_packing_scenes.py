@@ -1,16 +1,16 @@
-"""Packing scenes in LAMMPS: impacts, random masses, observables, and the 1D equivalents."""
+"""Packing scenes in LAMMPS: impacts, random masses, observers, and the 1D equivalents."""
 import numpy as np
 import pytest
 
 from granlammps.build import packings
 from granlammps.physics.contact import stiffness
-from granlammps.engines import run, run_packing
+from granlammps.engines import run
 from granlammps.build.equivalents import dimer_parameters, equivalent_chain
 from granlammps.errors import ScenarioError
 from granlammps.physics.materials import STEEL
-from granlammps.observe.observables import Observables
+from granlammps.observe import Energy, Every, LayerContactForce, LayerVelocity, Momentum, PeakForce
+from granlammps.scene.files import bundled_scene
 from granlammps.scene.packing import Impact, MassRandomness, PackingScene
-from granlammps.scene.chain import bundled_scene
 
 DT = 2.5e-8
 
@@ -21,9 +21,9 @@ def _rel(a, b):
 
 def _equivalence_diff(pk, speed, duration):
     layers = tuple(range(0, pk.n_layers, 4))
-    scene = PackingScene.timed(pk, Impact("planar", speed), duration=duration, dt=DT,
-                               observables=Observables(every=40, layer_velocities=layers, energy=True, momentum=True))
-    lmp = run_packing(scene)
+    obs = (LayerVelocity(Every(40), layers=layers), Energy(Every(40)), Momentum(Every(40)))
+    scene = PackingScene.timed(pk, Impact("planar", speed), duration=duration, dt=DT, observers=obs)
+    lmp = run(scene, "lammps")
     chain = run(scene, "chain")  # the 1D equivalent chain
     return _rel(lmp["layer_velocity"][0] @ pk.propagation, chain["velocity"][0]), lmp
 
@@ -67,11 +67,11 @@ def test_dimer_chain_has_heavy_heavy_second_neighbours_only():
 
 def test_point_impact_energy_and_symmetry():
     pk = packings.square_intruder_2d(8, mode="point")
-    obs = Observables(every=20, peak_force=True, peak_every=5, energy=True)
+    obs = (PeakForce(Every(5)), Energy(Every(20)))
     # the light intruders' contacts are ~2x shorter than big-big ones: half the step keeps
     # velocity Verlet's O(dt^2) energy error below 1e-6
-    scene = PackingScene.timed(pk, Impact("point", np.sqrt(2)), duration=6e-5, dt=DT / 2, observables=obs)
-    lmp = run_packing(scene)
+    scene = PackingScene.timed(pk, Impact("point", np.sqrt(2)), duration=6e-5, dt=DT / 2, observers=obs)
+    lmp = run(scene, "lammps")
     m_big = scene.masses[pk.kinds == 0][0]
     e = lmp["ke"][0] + lmp["pe"][0]
     assert e[0] == pytest.approx(4 * 0.5 * m_big * 2.0, rel=1e-12)
@@ -86,13 +86,13 @@ def test_point_impact_energy_and_symmetry():
 
 def test_random_masses_reach_lammps_through_density():
     pk = packings.hexagonal_2d(6)
-    obs = Observables(every=1, energy=True)
-    scene = PackingScene.timed(pk, Impact("planar", 1.0), duration=DT, dt=DT, observables=obs,
+    obs = (Energy(Every(1)),)
+    scene = PackingScene.timed(pk, Impact("planar", 1.0), duration=DT, dt=DT, observers=obs,
                                randomness=MassRandomness(0.5, "uniform"), seed=3)
     m = scene.masses
     top = pk.layers == 0
     assert len(np.unique(m)) == pk.n and np.all(np.abs(m / m.mean() - 1) < 0.5 + 0.5)
-    ke0 = run_packing(scene)["ke"][0, 0]
+    ke0 = run(scene, "lammps")["ke"][0, 0]
     assert ke0 == pytest.approx(0.5 * np.sum(m[top]) * 1.0**2, rel=1e-12)
     again = PackingScene.timed(pk, Impact("planar", 1.0), duration=DT, dt=DT, randomness=MassRandomness(0.5), seed=3)
     assert np.array_equal(again.masses, m)
@@ -102,9 +102,9 @@ def test_contact_classes_equal_under_normal_impact_and_differ_under_oblique():
     pk = packings.hexagonal_2d(12)
     peaks = {}
     for theta in (90.0, 60.0):
-        obs = Observables(every=10, layer_contacts=(0, 5))
-        scene = PackingScene.timed(pk, Impact("planar", 1.0, theta), duration=8e-5, dt=DT, observables=obs)
-        f = run_packing(scene)["layer_contact_force"][0]  # (T, 2 layer pairs, classes I/II)
+        obs = (LayerContactForce(Every(10), layers=(0, 5)),)
+        scene = PackingScene.timed(pk, Impact("planar", 1.0, theta), duration=8e-5, dt=DT, observers=obs)
+        f = run(scene, "lammps")["layer_contact_force"][0]  # (T, 2 layer pairs, classes I/II)
         peaks[theta] = f.max(axis=0)
     np.testing.assert_allclose(peaks[90.0][:, 0], peaks[90.0][:, 1], rtol=1e-9)
     assert abs(peaks[60.0][0, 0] - peaks[60.0][0, 1]) > 0.05 * peaks[60.0][0].max()
@@ -116,8 +116,8 @@ def test_refused_packing_inputs():
         Impact("planar", 1.0, 95.0)
     with pytest.raises(ScenarioError, match="eps"):
         MassRandomness(1.0)
-    with pytest.raises(ScenarioError, match="observables.layer_velocities"):
-        PackingScene(pk, Impact(), dt=DT, steps=10, observables=Observables(layer_velocities=(9,)))
+    with pytest.raises(ScenarioError, match=r"observe.layer_velocity.layers.*\[0, 3\]"):
+        PackingScene(pk, Impact(), dt=DT, steps=10, observers=(LayerVelocity(Every(10), layers=(9,)),))
     with pytest.raises(ScenarioError, match="impact"):
         run(PackingScene(pk, Impact("planar", 1.0, 45.0), dt=DT, steps=10), "chain")
     with pytest.raises(ScenarioError, match="lattice"):
@@ -136,7 +136,7 @@ def test_reproduction_resumes_from_its_checkpoints(tmp_path, monkeypatch):
     def no_lammps(*a, **k):
         raise AssertionError("LAMMPS should not run again: the checkpoint holds its result")
 
-    monkeypatch.setattr("granlammps.reproduce.equivalence.run_packing", no_lammps)
+    monkeypatch.setattr("granlammps.engines.lammps.run_lammps_scene", no_lammps)  # every LAMMPS run goes through it
     again = run_experiment("dimer-equivalence", out=tmp_path)
     a, b = json.loads(values)["values"], json.loads((again / "result.json").read_text())["values"]
     assert a == b

@@ -4,16 +4,16 @@ import numpy as np
 import pytest
 
 from granlammps.engines import run
-from granlammps.observe.observables import Observables
+from granlammps.observe import ContactForce, Energy, Every, ParticleVelocity, PeakForce, PeakKE, Snapshot
 from granlammps.results import Result, load_results, save_results
 from granlammps.scene.chain import ChainScene
 
 
 @pytest.fixture(scope="module")
 def result():
-    obs = Observables(every=5, velocity_beads=(0, 3), contact_forces=(1,), peak_force=True, peak_ke=True,
-                      energy=True, histories=True)
-    return run(ChainScene.uniform(8, duration=2e-5, dt=1e-7, observables=obs, seed=7), "chain")
+    obs = (ParticleVelocity(Every(5), particles=(0, 3)), ContactForce(Every(5), contacts=(1,)), PeakForce(Every(1)),
+           PeakKE(Every(1)), Energy(Every(5)), Snapshot(Every(5)))
+    return run(ChainScene.uniform(8, duration=2e-5, dt=1e-7, observers=obs, seed=7), "chain")
 
 
 def test_round_trip_is_lossless(result, tmp_path):
@@ -24,6 +24,9 @@ def test_round_trip_is_lossless(result, tmp_path):
     assert set(back.arrays) == set(result.arrays)
     for name, arr in result.arrays.items():
         assert back[name].dtype == arr.dtype and np.array_equal(back[name], arr), name
+    # every array carries its observer's units as the dataset's ``units`` attribute
+    assert {n: back.units[n] for n in back.arrays} == {n: result.units[n] for n in result.arrays}
+    assert result.units["velocity"] == "m/s" and result.units["time"] == "s"
 
 
 def test_provenance_fields(result):

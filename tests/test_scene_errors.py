@@ -4,12 +4,14 @@ import sys
 import tomllib
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from granlammps.errors import ScenarioError
-from granlammps.observe.observables import Observables
+from granlammps.observe import Every, PeakForce
+from granlammps.observe.observers import from_legacy_table, from_tables
 from granlammps.scene.chain import ChainScene
+from granlammps.scene.ensemble import Ensemble
+from granlammps.scene.files import chain_scene_from_dict, load_scene
 
 BASE = {
     "name": "t",
@@ -28,7 +30,7 @@ def _with(section, key, value):
 
 
 def test_base_scene_is_valid():
-    scene = ChainScene.from_dict(BASE)
+    scene = chain_scene_from_dict(BASE)
     assert scene.n == 5 and scene.steps == 100
 
 
@@ -51,27 +53,44 @@ def test_base_scene_is_valid():
 ])
 def test_refused(section, key, value, field, allowed):
     with pytest.raises(ScenarioError, match=f"{field}.*{allowed}"):
-        ChainScene.from_dict(_with(section, key, value))
+        chain_scene_from_dict(_with(section, key, value))
 
 
 def test_missing_table_and_material():
     with pytest.raises(ScenarioError, match=r"\[time\]"):
-        ChainScene.from_dict({"chain": BASE["chain"]})
+        chain_scene_from_dict({"chain": BASE["chain"]})
     chain = dict(BASE["chain"])
     del chain["material"]
     with pytest.raises(ScenarioError, match="chain.material"):
-        ChainScene.from_dict({"chain": chain, "time": BASE["time"]})
+        chain_scene_from_dict({"chain": chain, "time": BASE["time"]})
 
 
-def test_observable_indices_and_intervals():
-    with pytest.raises(ScenarioError, match="observables.velocity_beads.*\\[0, 4\\]"):
-        ChainScene.from_dict({**BASE, "observables": {"velocity_beads": [7]}})
-    with pytest.raises(ScenarioError, match="observables.contact_forces"):
-        ChainScene.from_dict({**BASE, "observables": {"contact_forces": [4]}})
-    with pytest.raises(ScenarioError, match="observables.every"):
-        Observables(every=0)
+def test_observer_indices_and_intervals():
+    with pytest.raises(ScenarioError, match="observe.velocity.particles.*\\[0, 4\\]"):
+        chain_scene_from_dict({**BASE, "observables": {"velocity_beads": [7]}})
+    with pytest.raises(ScenarioError, match="observe.contact_force.contacts.*\\[0, 3\\]"):
+        chain_scene_from_dict({**BASE, "observables": {"contact_forces": [4]}})
+    with pytest.raises(ScenarioError, match="observe.every"):
+        Every(0)
+    with pytest.raises(ScenarioError, match="observe.every"):
+        chain_scene_from_dict({**BASE, "observables": {"every": 0, "energy": True}})
     with pytest.raises(ScenarioError, match="observables: unknown key"):
-        Observables.from_dict({"velocities": True})
+        from_legacy_table({"velocities": True})
+    with pytest.raises(ScenarioError, match="observables: unknown key"):
+        chain_scene_from_dict({**BASE, "observables": {"velocities": True}})
+
+
+def test_observe_tables_are_checked_like_the_legacy_table():
+    with pytest.raises(ScenarioError, match="observe.velocity.particles.*\\[0, 4\\]"):
+        chain_scene_from_dict({**BASE, "observe": [{"kind": "velocity", "particles": [7], "every": 2}]})
+    with pytest.raises(ScenarioError, match=r"observe\[0\] \(velocity\): unknown key.*beads"):
+        from_tables([{"kind": "velocity", "beads": [1]}])
+    with pytest.raises(ScenarioError, match=r"observe\[1\].kind"):
+        from_tables([{"kind": "energy"}, {"kind": "velocities"}])
+    with pytest.raises(ScenarioError, match="observe.every"):
+        from_tables([{"kind": "energy", "every": 0}])
+    with pytest.raises(ScenarioError, match="not both"):
+        chain_scene_from_dict({**BASE, "observe": [{"kind": "energy"}], "observables": {"energy": True}})
 
 
 def test_every_shipped_scene_file_parses():
@@ -81,7 +100,9 @@ def test_every_shipped_scene_file_parses():
     for path in files:
         data = tomllib.loads(path.read_text())
         if "chain" in data:
-            assert ChainScene.from_toml(path).n >= 2
+            scene = load_scene(path)
+            scene = scene.scene if isinstance(scene, Ensemble) else scene
+            assert isinstance(scene, ChainScene) and scene.n >= 2, path.name
 
 
 def test_cli_prints_one_line_and_exits_2(tmp_path):
@@ -98,6 +119,6 @@ def test_cli_prints_one_line_and_exits_2(tmp_path):
 def test_chain_engine_refuses_peak_refinement():
     from granlammps.engines import run
 
-    scene = ChainScene.uniform(5, duration=1e-6, dt=1e-7, observables=Observables(peak_force=True, peak_refine=True))
-    with pytest.raises(ScenarioError, match="observables.peak_refine.*peak_every = 1"):
+    scene = ChainScene.uniform(5, duration=1e-6, dt=1e-7, observers=(PeakForce(Every(1), refine=True),))
+    with pytest.raises(ScenarioError, match="observe.peak_force.refine.*every = 1"):
         run(scene, "chain")

@@ -9,7 +9,8 @@ Rules (stated, fixed):
   least :data:`LEAD_FRACTION` of the history's maximum; its time and value
   are refined by a parabola through the three samples around it;
 * window (the wave has formed, and is not yet disturbed by the free far
-  end): layer pairs ``first = max(5, L // 4)`` to ``last = L - 1 - max(3, L // 10)``;
+  end): layer pairs ``first = max(5, L // 4)`` to ``last = L - 1 - max(3, L // 10)``
+  (:meth:`granlammps.analysis.windows.Window.wavefront`);
 * speed: least-squares slope of depth against leading-peak time over the
   window; amplitude: mean leading-peak force over the window.
 """
@@ -19,26 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from granlammps.analysis.windows import Window
 from granlammps.errors import require
+from granlammps.theory import planar
 
 LEAD_FRACTION = 0.5
-
-
-@dataclass(frozen=True)
-class Window:
-    """Layer pairs ``first``..``last`` (inclusive, indices into the histories)."""
-
-    first: int
-    last: int
-
-    @classmethod
-    def default(cls, n: int) -> "Window":
-        require(n >= 8, "layers", ">= 8 observed layer pairs for a wavefront fit", n)
-        return cls(max(5, n // 4), n - 1 - max(3, n // 10))
-
-    @property
-    def slice(self) -> slice:
-        return slice(self.first, self.last + 1)
 
 
 @dataclass(frozen=True)
@@ -75,11 +61,11 @@ def leading_peaks(time: np.ndarray, forces: np.ndarray, fraction: float = LEAD_F
 
 
 def front(time, forces, depth, window: Window | None = None) -> Front:
-    """Speed and amplitude of the leading pulse over ``window`` (default :meth:`Window.default`)."""
+    """Speed and amplitude of the leading pulse over ``window`` (default :meth:`Window.wavefront`)."""
     depth = np.asarray(depth, float)
     t_peak, f_peak = leading_peaks(time, forces)
     require(depth.shape == t_peak.shape, "depth", f"one depth per layer pair ({t_peak.size})", depth.shape)
-    w = window or Window.default(depth.size)
+    w = window or Window.wavefront(depth.size)
     sel = w.slice
     require(np.all(f_peak[sel] > 0), "forces", "a pulse reaching every layer pair of the fit window")
     slope = np.polyfit(t_peak[sel], depth[sel], 1)[0]
@@ -94,3 +80,15 @@ def speed_force_coefficient(V_hat, F_hat) -> tuple[float, float]:
     c = float(np.exp(np.mean(lv - lf / 6.0)))
     p = float(np.polyfit(lf, lv, 1)[0]) if lf.size >= 2 and np.ptp(lf) > 0 else float("nan")
     return c, p
+
+
+def per_contact_force(layer_contact_force: np.ndarray, n_c: int) -> np.ndarray:
+    """(T, L) mean force [N] of one contact between layers l and l+1, from a ``layer_contact_force``
+    history (T, L, 2) [N] (per sphere of layer l, classes I and II) and n_c contacts per sphere."""
+    return np.asarray(layer_contact_force).sum(axis=2) / n_c
+
+
+def normalised(fr: Front, E: float, nu: float, R: float, rho: float) -> tuple[float, float]:
+    """(V_hat, F_hat) of a front (4.13) for spheres of radius ``R`` [m], modulus ``E`` [Pa], Poisson
+    ratio ``nu`` and density ``rho`` [kg/m^3]."""
+    return (float(planar.velocity_hat(fr.speed, E, nu, R, rho)), float(planar.force_hat(fr.amplitude, E, nu, R)))

@@ -1,38 +1,45 @@
-"""Ordered + random 1D chains of chapter 2 (SPEC.md §2, "Randomness", "Set-up").
+"""Ordered + random 1D chains of chapter 2 (SPEC.md §2, "Randomness", "Set-up"): a builder of ensembles.
 
 A chain of ``n_ordered`` identical mean beads (R0, E0, nu0, rho0) is followed by
 ``n_random`` beads whose mass, Young's modulus or radius is random with degree
 eps (uniform or truncated normal, :mod:`granlammps.build.randomness`).  Bead 0 (the
 first ordered bead) is struck at ``impact_velocity`` [m/s].
 
-Realization k of a :class:`RandomChain` draws its factors from child k of
-``SeedSequence(seed)`` (:func:`granlammps.build.randomness.realization_rngs`), so the
-same seed gives the same realizations whatever their number, and chains that
-differ only in eps, property or distribution shape share their underlying
-random numbers (common random numbers: smoother curves against eps).
+:meth:`RandomChain.ensemble` is the :class:`~granlammps.scene.ensemble.Ensemble`
+of the mean chain with :class:`~granlammps.scene.chain.ChainRandomness` from bead
+``n_ordered`` on; run it with ``granlammps.run(ensemble, "chain")``.  Realization k
+draws its factors from child k of ``SeedSequence(seed)``, so the same seed gives the
+same realizations whatever their number, and chains that differ only in eps,
+property or distribution shape share their underlying random numbers (common
+random numbers: smoother curves against eps).
 
 Positions: x [m] is measured from the interface, the contact point between the
 last ordered bead and the first random bead (x = 0); random beads have x > 0.
 Random radius at constant density changes both the mass and the stiffness.
+
+The sizes of the chapter-2 reproductions are in ``inputs/random-chain.toml``
+(:func:`family_size`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Sequence
+from functools import lru_cache
 
 import numpy as np
 
-from granlammps.physics import contact
-from granlammps.engines.chain.system import ChainSystem
+from granlammps.build.randomness import DISTRIBUTIONS, check_eps
 from granlammps.errors import require
+from granlammps.physics import contact
 from granlammps.physics.materials import STEEL, Material
-from granlammps.observe.observables import Observables
-from granlammps.build.randomness import DISTRIBUTIONS, check_eps, random_factors, realization_rngs
-from granlammps.scene.chain import ChainScene
+from granlammps.physics.timestep import suggest_dt
+from granlammps.scene.chain import PROPERTIES, ChainRandomness, ChainScene
+from granlammps.scene.ensemble import Ensemble
 
-PROPERTIES = ("mass", "E", "radius")
 #: Short distribution tags used in result keys such as "0.3U", "0.5N".
 DIST_TAG = {"uniform": "U", "normal": "N"}
+#: the scene file of the chapter-2 sizes (inputs/<FAMILY>.toml)
+FAMILY = "random-chain"
+_MODES = ("quick", "full")
 
 
 @dataclass(frozen=True)
@@ -57,20 +64,16 @@ class RandomChain:
     material: Material = field(default=STEEL)
 
     def __post_init__(self):
-        for name in ("n_ordered", "n_random"):
+        for name in ("n_ordered", "n_random", "n_realizations"):
             val = getattr(self, name)
             ok = isinstance(val, (int, np.integer)) and not isinstance(val, bool) and val >= 1
             require(ok, f"random_chain.{name}", "an integer >= 1", val)
-        require(self.n_ordered + self.n_random >= 2, "random_chain.n_beads", ">= 2")
         require(self.prop in PROPERTIES, "random_chain.property", f"one of {PROPERTIES}", self.prop)
         require(self.dist in DISTRIBUTIONS, "random_chain.distribution", f"one of {DISTRIBUTIONS}", self.dist)
-        object.__setattr__(self, "eps", check_eps(self.eps))
-        n = self.n_realizations
-        ok = isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1
-        require(ok, "random_chain.n_realizations", "an integer >= 1", n)
         require(np.isfinite(self.impact_velocity) and self.impact_velocity > 0,
                 "random_chain.impact_velocity_m_per_s", "> 0 m/s", self.impact_velocity)
         require(self.radius > 0, "random_chain.radius_m", "> 0 m", self.radius)
+        object.__setattr__(self, "eps", check_eps(self.eps))
 
     # ------------------------------------------------------------ mean bead
     @property
@@ -81,6 +84,11 @@ class RandomChain:
     def key(self) -> str:
         """Label such as "0.3U" (eps and distribution tag)."""
         return f"{self.eps:g}{DIST_TAG[self.dist]}"
+
+    @property
+    def name(self) -> str:
+        """Label such as "random-mass-0.3U" (the ensemble's scene name)."""
+        return f"random-{self.prop}-{self.key}"
 
     @property
     def m0(self) -> float:
@@ -103,34 +111,51 @@ class RandomChain:
         """Kinetic energy of the struck (ordered, mean) bead [J]."""
         return 0.5 * self.m0 * self.impact_velocity**2
 
+    @property
+    def randomness(self) -> ChainRandomness:
+        return ChainRandomness(prop=self.prop, dist=self.dist, eps=self.eps, first=self.n_ordered)
+
+    # ------------------------------------------------------------ scenes
+    def scene(self, dt: float = 1.0, steps: int = 1, observers=()) -> ChainScene:
+        """The mean chain with the random part (realization 0; the ensemble's template)."""
+        n, mat = self.n, self.material
+        return ChainScene(
+            radii=np.full(n, self.radius), masses=np.full(n, self.m0), E=np.full(n, mat.E), nu=np.full(n, mat.nu),
+            impact_velocity=self.impact_velocity, dt=dt, steps=steps, observers=tuple(observers),
+            density=np.full(n, mat.rho), randomness=self.randomness, seed=self.seed, name=self.name,
+        )
+
+    def ensemble(self, dt: float = 1.0, steps: int = 1, observers=()) -> Ensemble:
+        """All ``n_realizations`` realizations, run for ``steps`` steps of ``dt`` [s]."""
+        return Ensemble(self.scene(dt, steps, observers), realizations=self.n_realizations, seed=self.seed)
+
+    def dt(self, steps_per_contact: float) -> float:
+        """Time step [s]: the shortest head-on Hertz contact time of the batch at the impact speed
+        / ``steps_per_contact`` (:func:`granlammps.physics.timestep.suggest_dt`)."""
+        return suggest_dt(self.ensemble(), steps_per_contact=steps_per_contact,
+                          approach_speed=max(self.impact_velocity, 1e-6))
+
+    def timed(self, duration: float, steps_per_contact: float, observers_for=lambda dt: ()) -> Ensemble:
+        """The ensemble running at least ``duration`` [s] (steps rounded up) at :meth:`dt`;
+        ``observers_for(dt)`` gives its observers (sample intervals in steps depend on dt)."""
+        require(duration > 0, "time.duration_s", "> 0 s", duration)
+        dt = self.dt(steps_per_contact)
+        return self.ensemble(dt, int(np.ceil(duration / dt)), observers_for(dt))
+
     # ------------------------------------------------------------ realizations
+    def beads(self) -> dict[str, np.ndarray]:
+        """Per-bead radii [m], masses [kg], E [Pa], nu [-], each (B, N) (B = n_realizations)."""
+        return self.scene().beads(self.n_realizations, start=0)
+
     def factors(self) -> np.ndarray:
         """Random factors p_i/p0 of the random sub-chain, (B, n_random)."""
-        rngs = realization_rngs(self.seed, self.n_realizations)
-        return np.stack([random_factors(rng, self.n_random, self.eps, self.dist) for rng in rngs])
-
-    def beads(self) -> dict[str, np.ndarray]:
-        """Per-bead radii [m], masses [kg], E [Pa], nu [-], each (B, N)."""
-        B, N, mat = self.n_realizations, self.n, self.material
-        fac = np.ones((B, N))
-        fac[:, self.n_ordered:] = self.factors()
-        radii = np.full((B, N), self.radius)
-        masses = np.full((B, N), self.m0)
-        E = np.full((B, N), mat.E)
-        if self.prop == "mass":
-            masses = masses * fac
-        elif self.prop == "E":
-            E = E * fac
-        else:
-            radii = radii * fac
-            masses = 4.0 / 3.0 * np.pi * radii**3 * mat.rho
-        return {"radii": radii, "masses": masses, "E": E, "nu": np.full((B, N), mat.nu)}
+        b, mat = self.beads(), self.material
+        p = {"mass": b["masses"] / self.m0, "E": b["E"] / mat.E, "radius": b["radii"] / self.radius}[self.prop]
+        return p[:, self.n_ordered:]
 
     def stiffness(self, beads: dict | None = None) -> np.ndarray:
         """Hertz constants of the N-1 contacts [N/m^1.5], (B, N-1)."""
-        b = self.beads() if beads is None else beads
-        r, E, nu = b["radii"], b["E"], b["nu"]
-        return contact.stiffness(E[:, :-1], nu[:, :-1], r[:, :-1], E[:, 1:], nu[:, 1:], r[:, 1:])
+        return ChainScene.stiffness_of(self.beads() if beads is None else beads)
 
     def positions(self, beads: dict | None = None) -> np.ndarray:
         """Bead centres x [m] from the interface contact point, (B, N)."""
@@ -144,56 +169,51 @@ class RandomChain:
         """Positions of the mean chain [m], (N,): bead i at (i - n_ordered + 1/2) 2 R0."""
         return (np.arange(self.n) - self.n_ordered + 0.5) * 2.0 * self.radius
 
-    def system(self) -> ChainSystem:
-        """The batch (B = n_realizations) for :func:`granlammps.engines.chain.solver.rk4`."""
+    def layout(self) -> dict[str, np.ndarray]:
+        """Arrays a reproduction keeps with a run: x [m] (B, N), masses [kg] (B, N), stiffness
+        [N/m^1.5] (B, N-1) of every realization."""
         b = self.beads()
-        v0 = np.zeros((self.n_realizations, self.n))
-        v0[:, 0] = self.impact_velocity
-        return ChainSystem(masses=b["masses"], k=self.stiffness(b), delta0=0.0, v0=v0)
-
-    def scene(self, realization: int, dt: float, steps: int, observables: Observables | None = None) -> ChainScene:
-        """Realization ``realization`` as a :class:`ChainScene` (runs on both engines)."""
-        require(0 <= realization < self.n_realizations, "realization", f"in [0, {self.n_realizations - 1}]", realization)
-        b = self.beads()
-        return ChainScene(
-            radii=b["radii"][realization], masses=b["masses"][realization], E=b["E"][realization],
-            nu=b["nu"][realization], impact_velocity=self.impact_velocity, dt=dt, steps=steps,
-            observables=observables or Observables(), name=f"random-{self.prop}-{self.key}-r{realization}",
-            seed=self.seed,
-        )
-
-
-def batch(chains: Sequence[RandomChain]) -> ChainSystem:
-    """One :class:`ChainSystem` holding the realizations of several chains in order."""
-    require(len(chains) >= 1, "chains", "at least one RandomChain")
-    n = {c.n for c in chains}
-    require(len(n) == 1, "chains", "RandomChains of equal length (n_ordered + n_random)", sorted(n))
-    systems = [c.system() for c in chains]
-    return ChainSystem(
-        masses=np.concatenate([s.masses for s in systems]), k=np.concatenate([s.k for s in systems]),
-        delta0=0.0, v0=np.concatenate([s.v0 for s in systems]),
-    )
-
-
-def slices(chains: Sequence[RandomChain]) -> list[slice]:
-    """Rows of each chain in :func:`batch`."""
-    edges = np.concatenate([[0], np.cumsum([c.n_realizations for c in chains])])
-    return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
-
-
-def stable_dt(system: ChainSystem, velocity: float, steps_per_contact: float = 60.0) -> float:
-    """Time step [s]: the shortest Hertz contact duration in ``system`` / ``steps_per_contact``.
-
-    The duration is that of a head-on collision of two neighbours at approach
-    speed ``velocity`` [m/s] (the impact speed): the lightest, stiffest
-    contact of the whole batch sets it.
-    """
-    require(velocity > 0, "impact_velocity_m_per_s", "> 0 m/s", velocity)
-    require(steps_per_contact >= 10, "steps_per_contact", ">= 10", steps_per_contact)
-    m_eff = contact.effective_mass(system.masses[:, :-1], system.masses[:, 1:])
-    return float(np.min(contact.contact_duration(system.k, m_eff, velocity)) / steps_per_contact)
+        return {"x": self.positions(b), "masses": b["masses"], "stiffness": self.stiffness(b)}
 
 
 def with_eps(chain: RandomChain, eps: float, dist: str | None = None, prop: str | None = None) -> RandomChain:
     """A copy of ``chain`` with another eps (and optionally distribution, property)."""
     return replace(chain, eps=eps, dist=dist or chain.dist, prop=prop or chain.prop)
+
+
+# ------------------------------------------------------------------ sizes (inputs/random-chain.toml)
+@lru_cache(maxsize=None)
+def _family() -> dict:
+    from granlammps.scene.files import bundled_path, read_toml
+
+    return read_toml(bundled_path(FAMILY))
+
+
+def family_settings(table: str) -> dict:
+    """A top-level table of ``inputs/random-chain.toml`` (e.g. ``"time"``, ``"mean_bead"``)."""
+    data = _family()
+    require(table in data, f"{FAMILY}.toml [{table}]", "a table present in the file")
+    return dict(data[table])
+
+
+def family_size(mode: str, experiment: str | None = None) -> dict:
+    """The sizes of ``experiment`` in ``mode`` ("quick" | "full"): ``[sizes.<mode>]`` updated with
+    the plain keys of ``[<experiment>]`` and then with ``[<experiment>.<mode>]``."""
+    require(mode in _MODES, "mode", f"one of {_MODES}", mode)
+    data = _family()
+    out = dict(data["sizes"][mode])
+    table = data.get(experiment, {}) if experiment else {}
+    out.update({k: v for k, v in table.items() if k not in _MODES})
+    out.update(table.get(mode, {}))
+    return out
+
+
+def chains_for(cases, mode: str, seed: int, prop: str = "mass", experiment: str | None = None,
+               velocity: float | None = None) -> list[RandomChain]:
+    """RandomChains of ``cases`` [(eps, dist), ...] at the sizes of ``experiment`` in ``mode``, all from
+    ``seed``; mean bead and impact velocity from the file unless ``velocity`` [m/s] is given."""
+    s, bead = family_size(mode, experiment), family_settings("mean_bead")
+    v = bead["impact_velocity_m_per_s"] if velocity is None else velocity
+    return [RandomChain(n_ordered=s["n_ordered"], n_random=s["n_random"], prop=prop, dist=dist, eps=eps,
+                        n_realizations=s["realizations"], seed=seed, impact_velocity=v, radius=bead["radius_m"])
+            for eps, dist in cases]

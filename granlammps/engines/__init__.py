@@ -1,82 +1,114 @@
-"""Run a scene on an engine and get a :class:`~granlammps.results.Result`.
+"""``run(scene | ensemble, engine)``: the one way to run anything; returns a :class:`~granlammps.results.Result`.
 
-``run(scene, engine="chain" | "lammps")``: both engines return the same array
-names and units, so that analysis does not care which one ran.
+Both engines return the same array names and units, so that analysis does not
+care which one ran.  A chain scene runs on either engine; a packing scene runs
+in LAMMPS, or on the chain engine as its 1D equivalent (normal planar impact,
+layer l = bead l).  An :class:`~granlammps.scene.ensemble.Ensemble` runs all
+its members: as one batch on the chain engine, in turn in LAMMPS; the Result's
+leading axis is the member.  With ``store=DIR`` each member's result is written
+to DIR as soon as it is finished, and found there (not run again) on a rerun.
 """
 from __future__ import annotations
 
-import time
+from pathlib import Path
 
-from granlammps.engines.chain.system import ChainSystem
-from granlammps.engines.chain.solver import rk4
 from granlammps.errors import require
-from granlammps.observe.observables import Observables
-from granlammps.results import Result, provenance
-from granlammps.scene.chain import ChainScene
+from granlammps.observe.observers import time_axes, units
+from granlammps.results import Result
+from granlammps.scene.ensemble import Ensemble
 
 ENGINES = ("chain", "lammps")
 
 
-def run_chain(scene: ChainScene, progress=None) -> Result:
-    """The in-house RK4 chain solver on ``scene``."""
-    return run_chain_system(scene.to_system(), scene.dt, scene.steps, scene.observables, scene.name,
-                            seed=scene.seed, progress=progress)
+def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None, store=None,
+        integrator: str = "rk4", kernel: str = "auto") -> Result:
+    """Run ``target`` (a ChainScene, a PackingScene or an Ensemble) on ``engine``.
 
-
-def run_chain_system(system: ChainSystem, dt: float, steps: int, observables: Observables, name: str,
-                     seed=None, progress=None, **extra) -> Result:
-    """The RK4 solver on a (batched) :class:`ChainSystem`; ``extra`` goes into the provenance."""
-    require(not observables.peak_refine, "observables.peak_refine", "false for the chain engine, which tracks "
-            "peaks inside its loop cheaply: use peak_every = 1 there")
-    t0 = time.perf_counter()
-    arrays = rk4(system, dt, steps, observables, progress=progress)
-    wall = time.perf_counter() - t0
-    prov = provenance("chain", dt, steps, wall, seed=seed, integrator="classical RK4",
-                      batch=system.shape[0], beads=system.shape[1], **extra)
-    return Result(engine="chain", scene=name, arrays=arrays, provenance=prov)
-
-
-def run_lammps_scene(scene, workdir=None, comm=None, progress=None) -> Result:
-    """A chain or packing scene in LAMMPS (all ranks of ``comm`` must call)."""
-    from granlammps.engines.lammps.runner import run_lammps
-
-    return run_lammps(scene.to_particles(), scene.observables, scene.dt, scene.steps, scene.name,
-                      workdir=workdir, comm=comm, progress=progress, seed=scene.seed)
-
-
-def run(scene, engine: str = "chain", workdir=None, comm=None, progress=None) -> Result:
-    """Run ``scene`` on ``engine`` ("chain" or "lammps").
-
-    A :class:`~granlammps.scene.packing.PackingScene` runs in LAMMPS, or on the
-    chain engine as its 1D equivalent (normal planar impact only; layer l is
-    bead l, so ``layer_velocities`` become ``velocity_beads``).
+    workdir: LAMMPS run folder (data file, deck, log; a temporary one if None).
+    comm: the mpi4py communicator of the LAMMPS run (all its ranks call; default COMM_WORLD).
+    progress: a progress bar (None = only on a terminal for long runs; True/False).
+    store: folder of finished ensemble members (written as they finish, reused on a rerun).
+    integrator, kernel: chain engine only ("rk4" | "verlet"; "auto" | "numba" | "numpy").
     """
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
     if engine == "lammps":
+        require(integrator == "rk4" or integrator == "verlet", "integrator", "rk4 or verlet", integrator)
+    if isinstance(target, Ensemble):
+        return _run_ensemble(target, engine, workdir, comm, progress, store, integrator, kernel)
+    return _run_one(target, engine, workdir, comm, progress, integrator, kernel)
+
+
+def world():
+    """MPI.COMM_WORLD (mpi4py imported before LAMMPS, as the wheel needs), or LammpsUnavailableError."""
+    from granlammps.engines.lammps.runner import load_lammps
+
+    MPI, _ = load_lammps()
+    return MPI.COMM_WORLD
+
+
+def _run_one(scene, engine, workdir, comm, progress, integrator, kernel, count=1, start=None) -> Result:
+    if engine == "lammps":
+        from granlammps.engines.lammps import run_lammps_scene
+
         return run_lammps_scene(scene, workdir=workdir, comm=comm, progress=progress)
-    if isinstance(scene, ChainScene):
-        return run_chain(scene, progress=progress)
-    return run_equivalent(scene, progress=progress)
+    from granlammps.engines.chain import run_chain
+
+    return run_chain(scene, count, start, integrator=integrator, kernel=kernel, progress=progress)
 
 
-#: A :class:`~granlammps.scene.packing.PackingScene` in LAMMPS (the same path as chain scenes).
-run_packing = run_lammps_scene
+def _member_path(store, ens: Ensemble, engine: str, k: int) -> Path | None:
+    if store is None:
+        return None
+    return Path(store) / f"{ens.name}-{engine}-{ens.fingerprint()[:12]}-m{k:04d}.h5"
 
 
-def run_equivalent(scene, progress=None) -> Result:
-    """The 1D equivalent chain of a planar packing scene on the chain engine."""
-    from dataclasses import replace
+def _shared(ens: Ensemble) -> set[str]:
+    """Arrays common to every member (time axes, index arrays): not stacked."""
+    obs = ens.observers
+    return set(time_axes(obs, ens.span())) | {name for name, u in units(obs).items() if u == "1"}
 
-    from granlammps.build.equivalents import equivalent_chain
 
-    require(scene.impact.kind == "planar" and scene.impact.theta_deg == 90.0, "impact",
-            "a normal planar impact (theta_deg = 90) for the 1D equivalent chain; use --engine lammps", scene.impact.kind)
-    require(scene.randomness.eps == 0.0, "randomness.eps", "0 for the 1D equivalent chain (layers move alike only "
-            "when ordered); use --engine lammps", scene.randomness.eps)
-    obs = scene.observables
-    chain_obs = replace(obs, velocity_beads=obs.layer_velocities, layer_velocities=(),
-                        contact_forces=obs.layer_contacts, layer_contacts=())
-    eq = equivalent_chain(scene)
-    return run_chain_system(eq.system(), scene.dt, scene.steps, chain_obs, scene.name, seed=scene.seed,
-                            progress=progress, equivalent_of=scene.packing.lattice)
+def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integrator, kernel) -> Result:
+    """Every member of ``ens``; finished members are loaded from ``store``, the others run and saved."""
+    rank = 0 if comm is None else comm.rank
+    paths = [_member_path(store, ens, engine, k) for k in range(ens.realizations)]
+    done = {k: Result.load(p) for k, p in enumerate(paths) if p is not None and p.exists()}
+    todo = [k for k in range(ens.realizations) if k not in done]
+    scene = ens.member(0)
+    if engine == "chain" and todo:
+        batch = _contiguous(todo)
+        for start, count in batch:
+            res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=count, start=start)
+            for j in range(count):
+                done[start + j] = _member_of(res, j, _shared(ens))
+                _save(done[start + j], paths[start + j], rank)
+    for k in todo if engine == "lammps" else ():
+        member_dir = None if workdir is None else Path(workdir) / f"member-{k:04d}"
+        done[k] = _run_one(ens.member(k), "lammps", member_dir, comm, progress, integrator, kernel)
+        _save(done[k], paths[k], rank)
+    res = Result.stack([done[k] for k in range(ens.realizations)], _shared(ens))
+    res.provenance.update(members=ens.realizations, ensemble_seed=ens.seed)
+    return res
 
+
+def _contiguous(ks: list[int]) -> list[tuple[int, int]]:
+    """Runs of consecutive member indices as (start, count)."""
+    runs, start, prev = [], ks[0], ks[0]
+    for k in ks[1:]:
+        if k != prev + 1:
+            runs.append((start, prev - start + 1))
+            start = k
+        prev = k
+    runs.append((start, prev - start + 1))
+    return runs
+
+
+def _member_of(res: Result, j: int, shared: set[str]) -> Result:
+    arrays = {name: arr if name in shared else arr[j:j + 1] for name, arr in res.arrays.items()}
+    return Result(engine=res.engine, scene=res.scene, arrays=arrays, provenance=dict(res.provenance),
+                  units=dict(res.units))
+
+
+def _save(res: Result, path, rank: int) -> None:
+    if path is not None and rank == 0:
+        res.save(path)

@@ -29,6 +29,7 @@ limit and warns above the accuracy fraction.
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,74 +46,59 @@ class TimeStepWarning(UserWarning):
     """A time step is stable but coarser than the accuracy fraction of the contact time."""
 
 
-def _arrays(obj):
-    """(masses, [(k, delta0, i, j), ...], impact energy) per chain, from a ChainScene or a ChainSystem."""
-    system = obj.to_system() if hasattr(obj, "to_system") else obj
-    m = system.masses
-    pairs = [(system.k, system.delta0, 1)]
-    if system.k2 is not None:
-        pairs.append((system.k2, system.delta0_2, 2))
-    # A chain at rest has no impact time scale: as before, count it as struck at 1 um/s.
-    energy = np.maximum(0.5 * np.sum(m * system.v0**2, axis=1), 0.5 * np.max(m, axis=1) * 1e-12)
-    return m, pairs, energy
+@dataclass(frozen=True)
+class ContactTable:
+    """What the time-step rule needs of a scene (or a batch of B chains), SI units.
 
-
-def _packing_contacts(scene):
-    """Per contact of a packing scene: (i, j, k [N/m^1.5], mu [kg]) and the energy bound E [J].
-
-    E is the largest kinetic energy one sphere gets from the impact: the energy
-    a pulse carries along one column of a laterally periodic packing, and an
-    upper bound of any pair's relative kinetic energy mu v_rel^2 / 2 until
-    several struck spheres converge on one contact (point impact: two).
+    masses (B, N) kg; pairs: one (i, j, k, delta0) per family of contacts, i, j (C,)
+    particle indices, k (B, C) N/m^1.5 (0 = a pair that never touches), delta0 (B, C) m
+    reference overlap (precompression > 0, gap < 0); energy (B,) J: the most kinetic
+    energy one contact can receive (the scene's impact energy bound).
     """
-    pk = scene.packing
-    i, j, _ = pk.contacts()
-    mats = scene.materials
-    E = np.array([m.E for m in mats])[pk.kinds]
-    nu = np.array([m.nu for m in mats])[pk.kinds]
-    k = contact.stiffness(E[i], nu[i], pk.radii[i], E[j], nu[j], pk.radii[j])
-    m = scene.masses
-    v = scene.impact.velocities(pk)
-    energy = max(float(np.max(0.5 * m * np.sum(v * v, axis=1))), 0.5 * float(m.max()) * 1e-12)
-    if scene.impact.kind == "point":
-        energy *= 2.0
-    return i, j, k, contact.effective_mass(m[i], m[j]), m, energy
+
+    masses: np.ndarray
+    pairs: tuple
+    energy: np.ndarray
 
 
-def contact_time(obj) -> float:
-    """Shortest Hertz contact time [s] in a :class:`~granlammps.scene.chain.ChainScene`, a
-    :class:`~granlammps.engines.chain.solver.ChainSystem` or a :class:`~granlammps.scene.packing.PackingScene`."""
-    if hasattr(obj, "packing"):
-        i, j, k, mu, _, energy = _packing_contacts(obj)
-        return float(np.min(contact.contact_duration(k, mu, np.sqrt(2.0 * energy / mu))))
-    m, pairs, energy = _arrays(obj)
+def _table(obj) -> ContactTable:
+    """A scene's (or ensemble's) :class:`ContactTable` (``obj.contact_table()``), or ``obj`` itself."""
+    return obj if isinstance(obj, ContactTable) else obj.contact_table()
+
+
+def contact_time(obj, approach_speed: float | None = None) -> float:
+    """Shortest Hertz contact time [s] over every contact of a scene, an ensemble or a :class:`ContactTable`.
+
+    Each pair collides head-on at ``approach_speed`` [m/s] if given, else at the
+    largest relative speed the energy bound allows, sqrt(2 E / mu).
+    """
+    tab = _table(obj)
+    m = tab.masses
     t = np.inf
-    for k, _, gap in pairs:
-        mu = contact.effective_mass(m[:, :-gap], m[:, gap:])
-        v_rel = np.sqrt(2.0 * energy[:, None] / mu)
+    for i, j, k, _ in tab.pairs:
+        mu = contact.effective_mass(m[:, i], m[:, j])
+        v_rel = np.sqrt(2.0 * tab.energy[:, None] / mu) if approach_speed is None else approach_speed
         touching = k > 0  # second-neighbour tables may hold zeros (pairs that never touch)
         if touching.any():
-            t = min(t, float(np.min(contact.contact_duration(k[touching], mu[touching], v_rel[touching]))))
+            v = v_rel[touching] if approach_speed is None else v_rel
+            t = min(t, float(np.min(contact.contact_duration(k[touching], mu[touching], v))))
     return t
 
 
 def max_frequency(obj) -> float:
     """Bound omega_max [rad/s] on the linearised frequencies (module docstring)."""
-    if hasattr(obj, "packing"):
-        i, j, k, _, m, energy = _packing_contacts(obj)
-        k_lin = 1.5 * k * np.sqrt((energy / (0.4 * k)) ** 0.4)
-        load = np.bincount(i, k_lin, len(m)) + np.bincount(j, k_lin, len(m))
-        return float(np.sqrt(np.max(2.0 * load / m)))
-    m, pairs, energy = _arrays(obj)
+    tab = _table(obj)
+    m = tab.masses
     B, N = m.shape
     load = np.zeros((B, N))
-    for k, d0, gap in pairs:
+    for i, j, k, d0 in tab.pairs:
         v_d0 = 0.4 * k * np.maximum(d0, 0.0) ** 2.5
         with np.errstate(divide="ignore", invalid="ignore"):
-            delta = ((energy[:, None] + v_d0) / (0.4 * k)) ** 0.4
+            delta = ((tab.energy[:, None] + v_d0) / (0.4 * k)) ** 0.4
             k_lin = np.where(k > 0, 1.5 * k * np.sqrt(delta), 0.0)
-        load[:, :-gap] += k_lin
-        load[:, gap:] += k_lin
+        for b in range(B):
+            load[b] += np.bincount(i, k_lin[b], N)
+            load[b] += np.bincount(j, k_lin[b], N)
     return float(np.sqrt(np.max(2.0 * load / m)))
 
 
@@ -121,15 +107,30 @@ def stability_limit(obj) -> float:
     return VERLET_STABILITY / max_frequency(obj)
 
 
-def suggest_dt(obj, fraction: float = SAFETY_FRACTION) -> float:
-    """Time step [s]: ``fraction`` of the shortest contact time, never above the stability limit."""
+def suggest_dt(obj, fraction: float = SAFETY_FRACTION, *, steps_per_contact: float | None = None,
+               approach_speed: float | None = None) -> float:
+    """The one time-step rule [s]: a fraction of the shortest Hertz contact time, never above half
+    the stability limit.
+
+    ``fraction`` multiplies the contact time; ``steps_per_contact`` (if given) divides it
+    instead (t_c / n: chapter 2 uses 30); ``approach_speed`` [m/s] fixes the collision speed
+    of the contact time (default: the energy bound, see :func:`contact_time`).
+    """
     if not 0 < fraction <= 1:
         raise ScenarioError(f"time.dt_fraction: must be in (0, 1] (got {fraction!r})")
-    return float(min(fraction * contact_time(obj), 0.5 * stability_limit(obj)))
+    if steps_per_contact is not None and not steps_per_contact >= 10:
+        raise ScenarioError(f"time.steps_per_contact: must be >= 10 (got {steps_per_contact!r})")
+    if approach_speed is not None and not approach_speed > 0:
+        raise ScenarioError(f"time.approach_speed_m_per_s: must be > 0 m/s (got {approach_speed!r})")
+    tab = _table(obj)
+    t_c = contact_time(tab, approach_speed)
+    dt = t_c / steps_per_contact if steps_per_contact is not None else fraction * t_c
+    return float(min(dt, 0.5 * stability_limit(tab)))
 
 
 def check_dt(obj, dt: float) -> None:
     """Refuse ``dt`` above the stability limit; warn (:class:`TimeStepWarning`) above the accuracy fraction."""
+    obj = _table(obj)
     limit = stability_limit(obj)
     if dt > limit:
         raise ScenarioError(

@@ -10,30 +10,44 @@ from __future__ import annotations
 
 import numpy as np
 
-from granlammps.analysis.wavefront import speed_force_coefficient
+from granlammps import run
+from granlammps.analysis import planar_runs
+from granlammps.analysis.planar_runs import (Run, equivalent_duration, oblique_packing, oblique_scene, packing_front,
+                                             sizes)
+from granlammps.analysis.regimes import (ALPHA_ONSET, EQUAL_TOL, equal_from, initial_directions, shear_profile,
+                                         shear_regimes)
+from granlammps.analysis.wavefront import normalised, speed_force_coefficient
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import hexagonal_2d
+from granlammps.physics.materials import material
 from granlammps.theory import planar
 from granlammps.reproduce import Context, Report, register
-from granlammps.reproduce.plane_waves import R, chain_run, normalised, packing_duration, packing_run
-from granlammps.observe.observables import Observables
-from granlammps.scene.packing import Impact, PackingScene
 
-CONFIG = {
-    "quick": dict(layers=40, dt=2.5e-8, every=10, shear_duration=1.2e-3, speeds=(0.1, 0.3, 1.0),
-                  thetas_sf=(0.0, 30.0, 60.0, 90.0), thetas_amp=(0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0)),
-    "full": dict(layers=150, dt=1.0e-8, every=25, shear_duration=4.5e-3, speeds=(0.05, 0.1, 0.2, 0.5, 1.0, 2.0),
-                 thetas_sf=(0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0),
-                 thetas_amp=(0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 45.0, 60.0, 75.0, 90.0)),
-}
-V_P0 = 1.0  # m/s
+#: sizes per mode (layers, dt and why, sampling, speeds, angles, shear-run length): inputs/angular.toml
+FAMILY = "angular"
 #: Oblique runs last this many times the normal-impact duration rule (the front is slower).
 OBLIQUE_DURATION = 1.6
 #: Pairs shown in Fig. 4.4 (thesis layers 1-2, 6-7, 11-12, 15-16).
 CONTACT_PAIRS = (0, 5, 10, 14)
-EQUAL_TOL = 0.05
-ALPHA_ONSET = 0.01
-DROP, ACCEL, MIN_LEN = 0.8, 1.25, 3
+
+
+def _chain(scene):
+    return run(scene, "chain")
+
+
+def oblique(ctx: Context, sz: dict, theta: float, speed: float | None = None, velocities=False,
+            duration=None) -> Run:
+    """LAMMPS run (checkpointed) of hexagonal_2d at ``theta`` [deg]; every pair's contact forces
+    (+ layer velocities); ``duration`` [s] defaults to the normal-impact rule (x OBLIQUE_DURATION if oblique)."""
+    speed = sz["impact_speed_m_per_s"] if speed is None else speed
+    pk = oblique_packing(sz)
+    if duration is None:
+        duration = equivalent_duration(_chain, pk, speed, sz["dt_s"], sz["every"], sz["radius_m"],
+                                       material(sz["material"])) * (1.0 if theta == 90.0 else OBLIQUE_DURATION)
+    scene = oblique_scene(sz, theta, duration, speed, velocities)
+    workdir = ctx.out / f"lammps-hex2d-{speed:g}-{theta:g}"
+    res = ctx.cached(scene.name, lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir), key=scene.fingerprint())
+    return Run.of(packing_front(res, pk), res)
 
 
 def _drift_values(runs) -> dict:
@@ -41,80 +55,9 @@ def _drift_values(runs) -> dict:
             "momentum_rel_drift": max(r.momentum_rel_drift for r in runs)}
 
 
-def oblique(ctx: Context, theta: float, speed: float = V_P0, layers=None, velocities=False, duration=None):
-    """LAMMPS run of hexagonal_2d at ``theta`` [deg]; every pair's contact forces (+ layer velocities)."""
-    cfg = CONFIG[ctx.mode]
-    pk = hexagonal_2d(layers or cfg["layers"], R=R)
-    if duration is None:
-        normal = PackingScene(packing=pk, impact=Impact("planar", speed, 90.0), dt=cfg["dt"], steps=1,
-                              observables=Observables(every=cfg["every"]))
-        duration = packing_duration(normal) * (1.0 if theta == 90.0 else OBLIQUE_DURATION)
-    extra = (("layer_velocities", tuple(range(pk.n_layers))),) if velocities else ()
-    return packing_run(ctx, "hex2d", pk, speed, theta, cfg["dt"], cfg["every"], duration=duration, extra=extra)
-
-
-# --------------------------------------------------------------------------
-# rules (pure functions, tested)
-
-
-def equal_from(peak_I, peak_II, tol: float = EQUAL_TOL) -> int:
-    """First pair index l from which |I - II| / max(I, II) <= ``tol`` for every deeper pair."""
-    d = np.abs(np.asarray(peak_I) - np.asarray(peak_II)) / np.maximum(peak_I, peak_II)
-    bad = np.flatnonzero(d > tol)
-    return int(bad[-1] + 1) if bad.size else 0
-
-
-def shear_regimes(peaks, drop: float = DROP, accel: float = ACCEL, min_len: int = MIN_LEN) -> dict:
-    """Regimes of the peak x-velocity p_l against layer l (Figs. 4.5, 4.6), by a fixed rule.
-
-    rho_l = p_{l+1}/p_l; rho_ref = median(rho_1..rho_3) (layer 0's peak is the
-    imposed velocity, not a pulse); threshold = (1 + rho_ref)/2.
-    * R1 (exponential): layers 1 .. e, e the first layer with rho_e > threshold.
-    * Linear regimes from layer e + 1, with slopes D_l = p_{l+1} - p_l: a new regime
-      starts at layer l when |D_l| < ``drop`` |D_{l-1}| (the decay slows abruptly:
-      a slower secondary wave takes over); a start less than ``min_len`` layers
-      after the previous one replaces it (a transition spread over two layers);
-    * the analysed range ends at the first layer l with D_l >= 0 or
-      |D_l| > ``accel`` |D_{l-1}| (the decay speeds up again: the secondary waves
-      have not reached that depth within the run).
-    Returns {"r1": (1, e), "starts": [first layer of each linear regime], "end": last layer}.
-    """
-    p = np.asarray(peaks, float)
-    rho = p[1:] / np.where(p[:-1] > 0, p[:-1], np.inf)
-    ref = float(np.median(rho[1:4]))
-    thr = 0.5 * (1.0 + ref)
-    above = np.flatnonzero(rho[1:] > thr) + 1
-    if above.size == 0:
-        return {"r1": (1, len(p) - 1), "starts": [], "end": len(p) - 1, "rho_ref": ref}
-    e = int(above[0])
-    d = np.diff(p)
-    starts, end = [e + 1], len(p) - 1
-    for l in range(e + 2, len(d)):
-        if d[l] >= 0 or abs(d[l]) > accel * abs(d[l - 1]):
-            end = l
-            break
-        if abs(d[l]) < drop * abs(d[l - 1]):
-            if l - starts[-1] < min_len:
-                starts[-1] = l
-            else:
-                starts.append(l)
-    return {"r1": (1, e), "starts": starts, "end": end, "rho_ref": ref}
-
-
-def fit_r1(peaks, h: float, r1) -> float:
-    """Decay rate r [1/m] of p ~ exp(-r d) over layers r1 = (first, last), depth d = layer * h [m]."""
-    lay = np.arange(r1[0], r1[1] + 1)
-    return float(-np.polyfit(lay * h, np.log(np.asarray(peaks)[lay]), 1)[0])
-
-
-def initial_directions(layer_velocity: np.ndarray, onset: float = ALPHA_ONSET) -> np.ndarray:
-    """alpha [deg] per layer: angle to the layer (90 = along propagation -y) of the layer velocity
-    at the first sample its speed reaches ``onset`` of its maximum (the initial acceleration's direction)."""
-    lv = np.asarray(layer_velocity, float)
-    sp = np.linalg.norm(lv, axis=2)
-    k = np.argmax(sp >= onset * sp.max(axis=0), axis=0)
-    v = lv[k, np.arange(lv.shape[1])]
-    return np.degrees(np.arctan2(-v[:, 1], v[:, 0]))
+def _hat(sz: dict, r: Run) -> tuple[float, float]:
+    m = material(sz["material"])
+    return normalised(r.front, m.E, m.nu, sz["radius_m"], m.rho)
 
 
 # --------------------------------------------------------------------------
@@ -123,18 +66,18 @@ def initial_directions(layer_velocity: np.ndarray, onset: float = ALPHA_ONSET) -
 
 @register("angular-contacts")
 def angular_contacts(ctx: Context) -> Report:
-    run = oblique(ctx, 60.0)
-    lc = run.result["layer_contact_force"][0]
+    shot = oblique(ctx, 60.0)
+    lc = shot.result["layer_contact_force"][0]
     pI, pII = lc[:, :, 0].max(axis=0), lc[:, :, 1].max(axis=0)
     last = len(pI) - 1 - max(3, len(pI) // 10)  # stop before the free far end
     values = {"theta_deg": 60.0, "pairs_upper_layer": list(CONTACT_PAIRS),
               "peak_I": pI[list(CONTACT_PAIRS)].tolist(), "peak_II": pII[list(CONTACT_PAIRS)].tolist(),
               "equal_from_layer": equal_from(pI[: last + 1], pII[: last + 1]),
-              "peak_I_all": pI.tolist(), "peak_II_all": pII.tolist(), **_drift_values([run])}
+              "peak_I_all": pI.tolist(), "peak_II_all": pII.tolist(), **_drift_values([shot])}
     from granlammps.plots import new_figure
 
     fig, axes = new_figure(2, 2, width=4.2, height=3.0)
-    t = run.result["time"] * 1e3
+    t = shot.result["time"] * 1e3
     for ax, l in zip(axes, CONTACT_PAIRS):
         ax.plot(t, lc[:, l, 0], label="contact I (lower sphere at -x)")
         ax.plot(t, lc[:, l, 1], "--", label="contact II (lower sphere at +x)")
@@ -146,35 +89,33 @@ def angular_contacts(ctx: Context) -> Report:
     fig.tight_layout()
     notes = [f"equal_from_layer: first upper layer l from which |F_I - F_II|/max <= {EQUAL_TOL} at every deeper "
              "pair (up to the fit window's end); peaks are maxima over the run",
-             f"{run.result['layer_contact_force'].shape[2] + 1} layers, dt = {CONFIG[ctx.mode]['dt']} s"]
-    return Report(values=values, results={"theta60": run.result}, figures={"angular-contacts": fig},
+             f"{shot.result['layer_contact_force'].shape[2] + 1} layers, dt = {sz['dt_s']} s"]
+    return Report(values=values, results={"theta60": shot.result}, figures={"angular-contacts": fig},
                   engine="lammps", notes=notes)
 
 
 def shear_study(ctx: Context, theta: float = 60.0):
     """θ = 60 run with layer velocities; (run, peaks, regimes, r1 rate [1/m], h [m])."""
-    cfg = CONFIG[ctx.mode]
-    run = oblique(ctx, theta, velocities=True, duration=cfg["shear_duration"])
-    h = layer_geometry(hexagonal_2d(4, R=R)).h
-    peaks = run.result["layer_velocity"][0][:, :, 0].max(axis=0)
-    reg = shear_regimes(peaks)
-    return run, peaks, reg, fit_r1(peaks, h, reg["r1"]), h
+    sz = sizes(FAMILY, ctx.mode)
+    shot = oblique(ctx, sz, theta, velocities=True, duration=sz["shear_duration_s"])
+    prof = shear_profile(shot.result["layer_velocity"][0], layer_geometry(hexagonal_2d(4, R=sz["radius_m"])).h)
+    return shot, prof.peaks, prof.regimes, prof.r1_rate, prof.h
 
 
 @register("angular-shear-velocity")
 def angular_shear_velocity(ctx: Context) -> Report:
-    run, peaks, reg, r1, h = shear_study(ctx)
+    shot, peaks, reg, r1, h = shear_study(ctx)
     bounds = reg["starts"] + [reg["end"] + 1]
     slopes = [float(np.polyfit(np.arange(a, b) * h, peaks[a:b], 1)[0]) for a, b in zip(bounds[:-1], bounds[1:])
               if b - a >= 2]
     values = {"theta_deg": 60.0, "r1_decay_rate_per_m": r1, "r1_layers": list(reg["r1"]),
               "r1_ratio_per_layer": float(np.exp(-r1 * h)), "regime_boundaries": reg["starts"],
               "analysed_until_layer": reg["end"], "linear_slopes_m_per_s_per_m": slopes,
-              "peak_vx_m_per_s": peaks.tolist(), **_drift_values([run])}
+              "peak_vx_m_per_s": peaks.tolist(), **_drift_values([shot])}
     from granlammps.plots import new_figure
 
     fig, (a1, a2) = new_figure(2, 1, width=5.0, height=3.8)
-    t, vx = run.result["time"] * 1e3, run.result["layer_velocity"][0][:, :, 0]
+    t, vx = shot.result["time"] * 1e3, shot.result["layer_velocity"][0][:, :, 0]
     for l in range(0, reg["end"] + 1, 3):
         a1.plot(t, vx[:, l], lw=0.8, label=f"layer {l}" if l % 9 == 0 else None)
     a1.set_xlabel("time [ms]")
@@ -195,30 +136,30 @@ def angular_shear_velocity(ctx: Context) -> Report:
     a2.set_xlabel("layer")
     a2.set_ylabel("peak x-velocity [m/s]")
     a2.legend(fontsize=6)
-    a2.set_title("Fig. 4.6: regimes (rule: granlammps.reproduce.angular.shear_regimes)")
+    a2.set_title("Fig. 4.6: regimes (rule: granlammps.analysis.regimes.shear_regimes)")
     fig.tight_layout()
     notes = [shear_regimes.__doc__.split("Returns")[0].strip().replace("\n   ", ""),
              "the analysed depth depends on the run duration: the linear regimes are carried by slower "
              "secondary waves; deeper layers have only seen the leading pulse"]
-    return Report(values=values, results={"theta60": run.result}, figures={"angular-shear-velocity": fig},
+    return Report(values=values, results={"theta60": shot.result}, figures={"angular-shear-velocity": fig},
                   engine="lammps", notes=notes)
 
 
 @register("angular-speed-force")
 def angular_speed_force(ctx: Context) -> Report:
-    cfg = CONFIG[ctx.mode]
-    g = layer_geometry(hexagonal_2d(4, R=R))
+    sz = sizes(FAMILY, ctx.mode)
+    g = layer_geometry(hexagonal_2d(4, R=sz["radius_m"]))
     coeff, vh, fh, runs, results = {}, {}, {}, [], {}
-    for th in cfg["thetas_sf"]:
-        rs = [oblique(ctx, th, speed=v) for v in cfg["speeds"]]
-        vf = np.array([normalised(r) for r in rs])
+    for th in sz["thetas_speed_force_deg"]:
+        rs = [oblique(ctx, sz, th, speed=v) for v in sz["speeds_m_per_s"]]
+        vf = np.array([_hat(sz, r) for r in rs])
         key = f"{th:g}"
         coeff[key] = speed_force_coefficient(vf[:, 0], vf[:, 1])[0]
         vh[key], fh[key] = vf[:, 0].tolist(), vf[:, 1].tolist()
         runs += rs
-        results.update({f"theta{th:g}-{v:g}": r.result for v, r in zip(cfg["speeds"], rs)})
+        results.update({f"theta{th:g}-{v:g}": r.result for v, r in zip(sz["speeds_m_per_s"], rs)})
     derived = planar.coefficient(g.n_c, g.h_bar)
-    values = {"theta_deg": list(cfg["thetas_sf"]), "impact_speeds_m_per_s": list(cfg["speeds"]),
+    values = {"theta_deg": list(sz["thetas_speed_force_deg"]), "impact_speeds_m_per_s": list(sz["speeds_m_per_s"]),
               "coeff_sim": coeff, "coeff_derived_normal": derived,
               "coeff_sim_over_derived": {k: c / derived for k, c in coeff.items()},
               "V_hat": vh, "F_hat": fh, **_drift_values(runs)}
@@ -243,11 +184,13 @@ def angular_speed_force(ctx: Context) -> Report:
 
 @register("angular-amplitude")
 def angular_amplitude(ctx: Context) -> Report:
-    cfg = CONFIG[ctx.mode]
-    ref = chain_run(cfg["layers"], V_P0, cfg["dt"], cfg["every"])
+    sz = sizes(FAMILY, ctx.mode)
+    v_p0 = sz["impact_speed_m_per_s"]
+    ref = planar_runs.chain_run(_chain, sz["layers"], v_p0, sz["dt_s"], sz["every"], sz["radius_m"],
+                                material(sz["material"]))
     f0_window, f0_first = ref.front.amplitude, float(ref.result["contact_force"][0][:, 0].max())
-    thetas = list(cfg["thetas_amp"])
-    runs = [oblique(ctx, th) for th in thetas]
+    thetas = list(sz["thetas_amplitude_deg"])
+    runs = [oblique(ctx, sz, th) for th in thetas]
     sim = [r.front.amplitude / f0_window for r in runs]
     first = [float(r.result["layer_contact_force"][0][:, 0, :].max()) / f0_first for r in runs]
     pred = planar.amplitude_ratio(thetas).tolist()
@@ -281,16 +224,16 @@ def angular_amplitude(ctx: Context) -> Report:
 
 @register("angular-direction")
 def angular_direction(ctx: Context) -> Report:
-    cfg = CONFIG[ctx.mode]
-    n_show = min(cfg["layers"], 20)
+    sz = sizes(FAMILY, ctx.mode)
+    n_show = min(sz["layers"], 20)
     sim, pred, runs, results = {}, {}, [], {}
     for th in (60.0, 80.0):
-        run = oblique(ctx, th, velocities=True)
-        a = initial_directions(run.result["layer_velocity"][0])
+        shot = oblique(ctx, sz, th, velocities=True)
+        a = initial_directions(shot.result["layer_velocity"][0])
         sim[f"{th:g}"] = a[:n_show].tolist()
         pred[f"{th:g}"] = planar.direction_sequence(th, n_show).tolist()
-        runs.append(run)
-        results[f"theta{th:g}"] = run.result
+        runs.append(shot)
+        results[f"theta{th:g}"] = shot.result
     values = {"alpha_sim_deg": sim, "alpha_pred_deg": pred, "layers": list(range(n_show)),
               "max_abs_diff_deg": {k: float(np.max(np.abs(np.subtract(sim[k], pred[k])))) for k in sim},
               **_drift_values(runs)}
@@ -306,5 +249,5 @@ def angular_direction(ctx: Context) -> Report:
     ax.legend(fontsize=7)
     fig.tight_layout()
     notes = [f"alpha_sim: direction (angle to the layer) of the layer's mean velocity at the first sample its speed "
-             f"reaches {ALPHA_ONSET:g} of its maximum (sampling every {cfg['every']} steps of {cfg['dt']} s)"]
+             f"reaches {ALPHA_ONSET:g} of its maximum (sampling every {sz['every']} steps of {sz['dt_s']} s)"]
     return Report(values=values, results=results, figures={"angular-direction": fig}, engine="lammps", notes=notes)

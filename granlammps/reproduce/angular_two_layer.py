@@ -12,51 +12,59 @@ import math
 
 import numpy as np
 
-from granlammps.engines import run_packing
-from granlammps.physics.materials import STEEL
-from granlammps.observe.observables import Observables
-from granlammps.scene.packing import Impact, PackingScene
+from granlammps import run
+from granlammps.analysis.drift import drifts
+from granlammps.analysis.planar_runs import oblique_scene, sizes
+from granlammps.analysis.regimes import shear_profile
+from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import hexagonal_2d
+from granlammps.observe import Energy, Every, LayerContactForce, LayerVelocity, Momentum
+from granlammps.physics.materials import material
+from granlammps.scene.packing import Impact, PackingScene
 from granlammps.theory import planar, two_layer
 from granlammps.reproduce import Context, Report, register
-from granlammps.reproduce.angular import shear_study
-from granlammps.reproduce.plane_waves import R, drifts
 
-THETA, V_P0 = 60.0, 1.0
-CONFIG = {"quick": dict(dt=5e-9, every=4), "full": dict(dt=1e-9, every=10)}
+#: sizes per mode (dt and why, sampling), theta and v_p0: inputs/angular-two-layer.toml
+FAMILY = "angular-two-layer"
 
 
-def _scales():
-    s = STEEL
-    beta = planar.time_scale(s.E, s.nu, R, s.rho)
-    return beta, R / beta  # time [s], velocity [m/s] units
+def _scales(sz: dict):
+    s = material(sz["material"])
+    beta = planar.time_scale(s.E, s.nu, sz["radius_m"], s.rho)
+    return beta, sz["radius_m"] / beta  # time [s], velocity [m/s] units
 
 
 class LammpsTwoLayer:
     """Two-layer collisions in LAMMPS; velocities in the non-dimensional units of the ODEs."""
 
     def __init__(self, ctx: Context):
-        self.ctx, self.cfg = ctx, CONFIG[ctx.mode]
-        self.beta, self.vs = _scales()
+        self.ctx, self.sz = ctx, sizes(FAMILY, ctx.mode)
+        self.beta, self.vs = _scales(self.sz)
         self.runs = []
 
-    def run(self, du0: float, dv0: float):
-        """One collision from u̇(0) = du0, v̇(0) = dv0; returns (time [nd], u̇ [nd], v̇ [nd], result)."""
-        pk = hexagonal_2d(2, R=R)
+    def scene(self, du0: float, dv0: float) -> PackingScene:
+        """Two periodic rows struck from u̇(0) = du0, v̇(0) = dv0 [nd], run 1.3 x the ODE's separation time."""
+        sz = self.sz
+        pk = hexagonal_2d(2, R=sz["radius_m"])
         speed = math.hypot(du0, dv0) * self.vs
         theta = math.degrees(math.atan2(dv0, du0))
         t_sep = two_layer.collide(du0, dv0).t_separation * self.beta
-        obs = Observables(every=self.cfg["every"], layer_velocities=(0, 1), layer_contacts=(0,), energy=True,
-                          momentum=True)
-        scene = PackingScene.timed(pk, Impact("planar", speed, theta), 1.3 * t_sep, self.cfg["dt"],
-                                   observables=obs, name=f"two-layer-{len(self.runs)}")
+        e = Every(sz["every"])
+        obs = (LayerContactForce(e, layers=(0,)), LayerVelocity(e, layers=(0, 1)), Energy(e), Momentum(e))
+        mat = material(sz["material"])
+        return PackingScene.timed(pk, Impact("planar", speed, theta), 1.3 * t_sep, sz["dt_s"], observers=obs,
+                                  materials=(mat, mat), name=f"two-layer-{len(self.runs)}")
+
+    def run(self, du0: float, dv0: float):
+        """One collision from u̇(0) = du0, v̇(0) = dv0; returns (time [nd], u̇ [nd], v̇ [nd], result)."""
+        scene = self.scene(du0, dv0)
         workdir = self.ctx.out / f"lammps-two-layer-{len(self.runs)}"
         res = self.ctx.cached(f"two-layer-{len(self.runs)}", key=scene.fingerprint(),
-                              compute=lambda: run_packing(scene, comm=self.ctx.comm, workdir=workdir))
+                              compute=lambda: run(scene, "lammps", comm=self.ctx.comm, workdir=workdir))
         self.runs.append(res)
         lv = res["layer_velocity"][0]
         du = (lv[:, 0, 0] - lv[:, 1, 0]) / self.vs
-        dv = ((lv[:, 0] - lv[:, 1]) @ pk.propagation) / self.vs
+        dv = ((lv[:, 0] - lv[:, 1]) @ scene.packing.propagation) / self.vs
         return res["time"] / self.beta, du, dv, res
 
     def du_final(self, du0: float, dv0: float) -> float:
@@ -68,20 +76,35 @@ class LammpsTwoLayer:
         return float(du[-1])
 
 
+def full_packing_shear(ctx: Context):
+    """The full packing's theta run of the oblique study (inputs/angular.toml, shared with
+    angular-shear-velocity through the checkpoint): (Result, its ShearProfile)."""
+    sz = sizes("angular", ctx.mode)
+    theta = sizes(FAMILY, ctx.mode)["theta_deg"]
+    scene = oblique_scene(sz, theta, sz["shear_duration_s"], velocities=True)
+    workdir = ctx.out / f"lammps-hex2d-{scene.impact.speed:g}-{theta:g}"
+    res = ctx.cached(scene.name, lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir), key=scene.fingerprint())
+    h = layer_geometry(hexagonal_2d(4, R=sz["radius_m"])).h
+    return res, shear_profile(res["layer_velocity"][0], h)
+
+
 @register("angular-two-layer")
 def angular_two_layer(ctx: Context) -> Report:
-    beta, vs = _scales()
-    v0 = V_P0 / vs
-    th = math.radians(THETA)
-    values = {"theta_deg": THETA, "v_p0_nondim": v0}
+    sz = sizes(FAMILY, ctx.mode)
+    theta_deg, v_p0 = sz["theta_deg"], sz["impact_speed_m_per_s"]
+    R = sz["radius_m"]
+    beta, vs = _scales(sz)
+    v0 = v_p0 / vs
+    th = math.radians(theta_deg)
+    values = {"theta_deg": theta_deg, "v_p0_nondim": v0}
     for model, tag in (("4.27", "ode427"), ("4.24", "ode424")):
         for reading in two_layer.NORMAL_READINGS:
-            it = two_layer.iterate(v0, THETA, R, 3, model, reading)
+            it = two_layer.iterate(v0, theta_deg, R, 3, model, reading)
             suffix = "" if reading == "kept" else "_rescaled"
             values[f"q_{tag}{suffix}"], values[f"r_{tag}_per_m{suffix}"] = it["q"], it["r_per_m"]
     lmp = LammpsTwoLayer(ctx)
     for reading in two_layer.NORMAL_READINGS:
-        it = two_layer.iterate(v0, THETA, R, 3, normal=reading, collide_fn=lmp.du_final)
+        it = two_layer.iterate(v0, theta_deg, R, 3, normal=reading, collide_fn=lmp.du_final)
         suffix = "" if reading == "kept" else "_rescaled"
         values[f"q_two_layer_lammps{suffix}"], values[f"r_two_layer_lammps_per_m{suffix}"] = it["q"], it["r_per_m"]
     # histories of the first collision
@@ -95,12 +118,14 @@ def angular_two_layer(ctx: Context) -> Report:
                   np.max(np.abs(dv_l[:n7] - ode["4.27"].y[3])) / np.max(np.abs(ode["4.24"].y[3])))
     values["ode_vs_lammps_max_rel_diff"] = float(diff)
     values["ode427_vs_lammps_max_rel_diff"] = float(diff427)
-    full, peaks, reg, r1, h = shear_study(ctx)
-    values["r_full_sim_per_m"] = r1
+    full, prof = full_packing_shear(ctx)
+    reg = prof.regimes
+    values["r_full_sim_per_m"] = prof.r1_rate
     values["r_full_sim_layers"] = list(reg["r1"])
     e, p = zip(*(drifts(r) for r in lmp.runs))
-    values["energy_rel_drift"] = max(max(e), full.energy_rel_drift)
-    values["momentum_rel_drift"] = max(max(p), full.momentum_rel_drift)
+    e_full, p_full = drifts(full)
+    values["energy_rel_drift"] = max(max(e), e_full)
+    values["momentum_rel_drift"] = max(max(p), p_full)
     from granlammps.plots import new_figure
 
     fig, axes = new_figure(2, 1, width=4.6, height=3.6)
@@ -113,14 +138,14 @@ def angular_two_layer(ctx: Context) -> Report:
         ax.legend(fontsize=7)
     axes[0].set_title("Fig. 4.11")
     axes[1].set_title("Fig. 4.12")
-    fig.suptitle(f"two-layer model, theta = {THETA:g} deg, v_p0 = {V_P0} m/s")
+    fig.suptitle(f"two-layer model, theta = {theta_deg:g} deg, v_p0 = {v_p0} m/s")
     fig.tight_layout()
     notes = ["q, r: iteration (4.29, 4.30); plain names keep v̇(0) = v_p0 sin theta in later iterations, "
              "*_rescaled set v̇(0) = u̇2_(i-1) tan theta (theta kept); by the homogeneity of the Hertz law "
              "the rescaled reading gives the same q every iteration",
              "integration stops when the contacts separate; the LAMMPS iteration reads u̇ after separation",
              f"r_full_sim_per_m: exponential fit of the peak x-velocity over R1 = layers {reg['r1']} of the "
-             "full packing at theta = 60 (rule: granlammps.reproduce.angular.shear_regimes)"]
-    results = {f"two-layer-{i}": r for i, r in enumerate(lmp.runs)} | {"full-theta60": full.result}
+             "full packing at theta = 60 (rule: granlammps.analysis.regimes.shear_regimes)"]
+    results = {f"two-layer-{i}": r for i, r in enumerate(lmp.runs)} | {"full-theta60": full}
     return Report(values=values, results=results, figures={"angular-two-layer": fig}, engine="lammps+scipy",
                   notes=notes)

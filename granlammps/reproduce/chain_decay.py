@@ -1,64 +1,117 @@
-"""Chapter-2 reproductions about the peak profiles: solitary wave, decay regimes, scaling."""
+"""Chapter-2 reproductions about the peak profiles: solitary wave, decay regimes, scaling, sources.
+
+Sizes: ``inputs/random-chain.toml``.  Each case is an ensemble of ordered +
+random chains (granlammps.build.random_chain) run on the chain engine until the
+pulse front has passed the far end (granlammps.analysis.runlength); finished
+ensembles are kept under ``<out>/cache`` and reused by the other experiments.
+Decay fits and what is reported from them: granlammps.analysis.decay,
+granlammps.analysis.decay_rates.
+"""
 from __future__ import annotations
+
+from dataclasses import replace
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
-from granlammps.physics import contact
-from granlammps.analysis import solitary
-from granlammps.engines import run_chain_system
+import granlammps
+from granlammps.analysis import runlength, solitary
+from granlammps.analysis.decay_rates import (RULE_NOTE, TRANSITION_NOTE, ProfileFits, alpha, eps_c, fit_profiles,
+                                             fits_dict, mean_beta, short_window_note, transition_bead)
+from granlammps.analysis.values import json_safe
+from granlammps.analysis.windows import Window
+from granlammps.build.random_chain import RandomChain, chains_for, family_settings, family_size
+from granlammps.observe import ContactForce, Energy, Every, PeakForce, PeakKE, Virial
 from granlammps.physics.materials import STEEL
-from granlammps.observe.observables import Observables
 from granlammps.plots import decay_profiles, new_figure, series
-from granlammps.scene.chain import ChainScene
 from granlammps.reproduce import Context, Report, register
-from granlammps.reproduce.chain_study import (DURATION_FACTOR, RULE_NOTE, SIZES, TRANSITION_NOTE, alpha, chains_for, fit_case, fits_dict, json_safe,
-                          mean_beta, run_cases, short_window_note, transition_bead, with_velocity)
+from granlammps.scene.chain import ChainScene
 
-R0 = 5e-3
 DECAY_F = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform"), (0.8, "uniform"),
            (0.1, "normal"), (0.3, "normal"), (0.5, "normal"), (0.7, "normal")]
 DECAY_K = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform")]
+#: [m/s] below the ordered solitary-wave speed at 1 m/s (~450 m/s): the speed run lasts until the wave
+#: has crossed its chain
+SLOWEST_SPEED = 300.0
 
 
 def eps_grid(ctx: Context) -> list[float]:
     return [0.2, 0.4, 0.6, 0.8] if ctx.quick else [round(0.1 * i, 1) for i in range(1, 10)]
 
 
-def _fits(ctx, cases, prop="mass"):
-    chains = chains_for(ctx, cases, prop=prop)
-    return [fit_case(c, r) for c, r in zip(chains, run_cases(chains))], chains
+# ------------------------------------------------------------------ runs
+@lru_cache(maxsize=None)
+def ordered_speed(velocity: float, radius: float) -> float:
+    """Solitary-wave speed [m/s] of the ordered steel chain struck at ``velocity`` [m/s] (beads of
+    ``radius`` [m], length from ``[ordered-speed]`` of inputs/random-chain.toml)."""
+    n = family_settings("ordered-speed")["n_beads"]
+    scene = ChainScene.uniform(n, radius=radius, impact_velocity=velocity, duration=n * 2 * radius / SLOWEST_SPEED,
+                               observers=(PeakForce(Every(1)),))
+    res = granlammps.run(scene, "chain")
+    return solitary.speed(scene.positions, res["peak_force_time"][0], Window(n // 4, 3 * n // 4))
 
 
-def _results(fits, res_prefix=""):
-    from granlammps.reproduce.chain_study import run_case
+def _observers(dt: float) -> tuple:
+    """Peaks every step; energies and the virial every ``sample_s`` of the family file."""
+    every = Every(max(1, int(round(family_settings("time")["sample_s"] / dt))))
+    return (Energy(every), Virial(every), PeakForce(Every(1)), PeakKE(Every(1)))
 
-    return {f"{res_prefix}{c.chain.prop}-{c.chain.key}": run_case(c.chain) for c in fits}
+
+def run_case(ctx: Context, chain: RandomChain):
+    """The realizations of ``chain`` as one batch, run until the front passed the far end."""
+    spc = family_settings("time")["steps_per_contact"]
+
+    def run_for(duration: float):
+        res = granlammps.run(chain.timed(duration, spc, _observers), "chain", store=ctx.out.parent / "cache",
+                             comm=ctx.comm)
+        res.arrays.update(chain.layout())
+        return res
+
+    speed = ordered_speed(chain.impact_velocity, chain.radius)
+    return runlength.run_to_far_end(run_for, chain.n_ordered, chain.n, chain.radius, speed)
+
+
+class Case(NamedTuple):
+    chain: RandomChain
+    result: object
+    fit: ProfileFits
+
+
+def cases_for(ctx: Context, cases, prop: str = "mass", velocity: float | None = None) -> list[Case]:
+    """Run and fit each (eps, dist) of ``cases`` at the mode's size."""
+    out = []
+    for chain in chains_for(cases, ctx.mode, ctx.seed, prop=prop, velocity=velocity):
+        res = run_case(ctx, chain)
+        fit = fit_profiles(chain.key, f"{chain.prop}-{chain.key}", chain.mean_positions(), res["peak_force"],
+                           res["peak_ke"], chain.n_ordered, fit=chain.eps > 0)
+        out.append(Case(chain, res, fit))
+    return out
+
+
+def _results(cases: list[Case]) -> dict:
+    return {f"{c.chain.prop}-{c.chain.key}": c.result for c in cases}
 
 
 # ------------------------------------------------------------------ solitary
-def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: float = R0):
+def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: float | None = None):
     """Ordered steel-like chain of ``n`` beads: Result with contact forces, peaks and energies."""
+    radius = family_settings("mean_bead")["radius_m"] if radius is None else radius
     mat = type(STEEL)("bead", E, STEEL.nu, STEEL.rho)
-    w = solitary.Window.default(n)
-    from granlammps.reproduce.chain_study import ordered_speed
-
+    w = Window.solitary(n)
     duration = 0.9 * n * 2 * radius / ordered_speed(velocity, radius) * (E / STEEL.E) ** -0.4
     scene = ChainScene.uniform(n, radius=radius, mat=mat, impact_velocity=velocity, duration=duration)
-    every = max(1, int(round(2e-6 * (E / STEEL.E) ** -0.4 * velocity**-0.2 / scene.dt)))
-    obs = Observables(every=every, contact_forces=tuple(range(w.first, w.last + 1, 5)), peak_force=True, energy=True)
-    res = run_chain_system(scene.to_system(), scene.dt, scene.steps, obs, "ordered-chain")
-    return scene, res, w
-
-
-def solitary_values(scene, res, w) -> dict:
-    return solitary.summary(scene, res, w)
+    sample_s = family_settings("time")["sample_s"]
+    every = Every(max(1, int(round(sample_s * (E / STEEL.E) ** -0.4 * velocity**-0.2 / scene.dt))))
+    obs = (ContactForce(every, contacts=tuple(range(w.first, w.last + 1, 5))), Energy(every), PeakForce(Every(1)))
+    scene = replace(scene, observers=obs, name="ordered-chain")
+    return scene, granlammps.run(scene, "chain"), w
 
 
 @register("chain-solitary")
 def chain_solitary(ctx: Context) -> Report:
-    n = 200 if ctx.quick else 1100
-    scene, res, w = solitary_run(n)
-    values = solitary_values(scene, res, w)
+    scene, res, w = solitary_run(family_size(ctx.mode, "chain-solitary")["n_beads"])
+    values = solitary.summary(scene, res, w)
     values["A_rel_diff"] = values["A_simulated"] / values["A_theory"] - 1
     fig, (a1, a2, a3) = new_figure(3, 1, width=5)
     a1.plot(scene.positions, res["peak_force"][0], lw=1, label="F_m total (2.3)")
@@ -81,62 +134,47 @@ def chain_solitary(ctx: Context) -> Report:
 
 
 # ------------------------------------------------------------------ decay
-def _decay_report(ctx, cases, which: str, prop="mass", name="decay"):
-    fits, _ = _fits(ctx, cases, prop)
-    key_fit = (lambda c: c.fit_F) if which == "F" else (lambda c: c.fit_K)
-    prof = (lambda c: c.force) if which == "F" else (lambda c: c.ke)
+def _decay_report(ctx, cases, which: str, prop="mass"):
+    runs = cases_for(ctx, cases, prop)
+    key_fit = (lambda f: f.fit_F) if which == "F" else (lambda f: f.fit_K)
+    prof = (lambda f: f.force) if which == "F" else (lambda f: f.ke)
     fig, axes = new_figure(2, 1, width=5.5)
     label = "F_m / F0" if which == "F" else "K_m / K0"
+    fits = [c.fit for c in runs]
     for ax, loglog in zip(axes, (False, True)):
-        decay_profiles(fits[0].x, {c.chain.key: prof(c) for c in fits}, {c.chain.key: key_fit(c) for c in fits},
+        decay_profiles(fits[0].x, {f.key: prof(f) for f in fits}, {f.key: key_fit(f) for f in fits},
                        ax=ax, loglog=loglog, ylabel=label)
     axes[0].set_title(f"regime I (semi-log), random {prop}"), axes[1].set_title("regime II (log-log)")
     fig.tight_layout()
-    return fits, fig
+    return runs, fig
 
 
 @register("chain-decay-force")
 def chain_decay_force(ctx: Context) -> Report:
-    fits, fig = _decay_report(ctx, DECAY_F, "F")
-    values = {"alpha_F_per_m": {c.chain.key: alpha(c.fit_F) for c in fits},
-              "transition_bead": {c.chain.key: transition_bead(c.fit_F, R0) for c in fits},
-              "beta_F": mean_beta([c.fit_F for c in fits]), "fits": fits_dict(fits)}
+    runs, fig = _decay_report(ctx, DECAY_F, "F")
+    fits = [c.fit for c in runs]
+    values = {"alpha_F_per_m": {f.key: alpha(f.fit_F) for f in fits},
+              "transition_bead": {c.fit.key: transition_bead(c.fit.fit_F, c.chain.radius) for c in runs},
+              "beta_F": mean_beta([f.fit_F for f in fits]), "fits": fits_dict(fits)}
     notes = [RULE_NOTE, TRANSITION_NOTE] + short_window_note(fits)
-    return Report(values=json_safe(values), thesis={}, results=_results(fits), figures={"decay_force": fig}, notes=notes)
+    return Report(values=json_safe(values), thesis={}, results=_results(runs), figures={"decay_force": fig}, notes=notes)
 
 
 @register("chain-decay-ke")
 def chain_decay_ke(ctx: Context) -> Report:
-    fits, fig = _decay_report(ctx, DECAY_K, "K")
-    values = {"alpha_K_per_m": {c.chain.key: alpha(c.fit_K) for c in fits},
-              "beta_K": mean_beta([c.fit_K for c in fits]),
-              "alpha_K_over_alpha_F": {c.chain.key: alpha(c.fit_K) / alpha(c.fit_F) for c in fits},
+    runs, fig = _decay_report(ctx, DECAY_K, "K")
+    fits = [c.fit for c in runs]
+    values = {"alpha_K_per_m": {f.key: alpha(f.fit_K) for f in fits},
+              "beta_K": mean_beta([f.fit_K for f in fits]),
+              "alpha_K_over_alpha_F": {f.key: alpha(f.fit_K) / alpha(f.fit_F) for f in fits},
               "fits": fits_dict(fits)}
     return Report(values=json_safe(values), thesis={"alpha_K_over_alpha_F": 5 / 3, "beta_K_over_beta_F": 5 / 3},
-                  results=_results(fits), figures={"decay_ke": fig}, notes=[RULE_NOTE] + short_window_note(fits))
-
-
-def eps_c(eps, alphas, small: float = 0.3, top: int = 3) -> float:
-    """Critical randomness: where the quadratic a eps^2 fitted to eps <= ``small`` reaches the plateau
-    (mean alpha of the ``top`` largest eps)."""
-    e, a = np.asarray(eps, float), np.asarray(alphas, float)
-    keep = np.isfinite(a)  # withheld alphas (short fit windows) do not enter
-    e, a = e[keep], a[keep]
-    sel = (e > 0) & (e <= small + 1e-9)
-    if sel.sum() < 1:
-        sel = e == e[e > 0].min()
-    coef = np.sum(a[sel] * e[sel] ** 2) / np.sum(e[sel] ** 4)
-    plateau = float(np.mean(a[np.argsort(e)[-top:]]))
-    return float(np.sqrt(plateau / coef))
+                  results=_results(runs), figures={"decay_ke": fig}, notes=[RULE_NOTE] + short_window_note(fits))
 
 
 def _alpha_scan(ctx, prop="mass", dists=("uniform", "normal")):
     eps = eps_grid(ctx)
-    out = {}
-    for dist in dists:
-        fits, _ = _fits(ctx, [(e, dist) for e in eps], prop)
-        out[dist] = fits
-    return eps, out
+    return eps, {dist: cases_for(ctx, [(e, dist) for e in eps], prop) for dist in dists}
 
 
 @register("chain-alpha-vs-eps")
@@ -144,12 +182,13 @@ def chain_alpha_vs_eps(ctx: Context) -> Report:
     eps, scan = _alpha_scan(ctx)
     vals = {"eps": [0.0] + eps}
     for dist in ("uniform", "normal"):
-        vals[f"alpha_F_{dist}"] = [0.0] + [alpha(c.fit_F) for c in scan[dist]]
-        vals[f"alpha_K_{dist}"] = [0.0] + [alpha(c.fit_K) for c in scan[dist]]
+        vals[f"alpha_F_{dist}"] = [0.0] + [alpha(c.fit.fit_F) for c in scan[dist]]
+        vals[f"alpha_K_{dist}"] = [0.0] + [alpha(c.fit.fit_K) for c in scan[dist]]
     vals["eps_c"] = eps_c(vals["eps"], vals["alpha_F_uniform"])
-    allfits = scan["uniform"] + scan["normal"]
-    vals["beta_F"] = mean_beta([c.fit_F for c in allfits])
-    vals["beta_K"] = mean_beta([c.fit_K for c in allfits])
+    allruns = scan["uniform"] + scan["normal"]
+    allfits = [c.fit for c in allruns]
+    vals["beta_F"] = mean_beta([f.fit_F for f in allfits])
+    vals["beta_K"] = mean_beta([f.fit_K for f in allfits])
     fig, (a1, a2) = new_figure(2, 1, width=5)
     e = vals["eps"]
     series({k: e for k in ("F uniform", "F normal", "K uniform", "K normal")},
@@ -157,25 +196,25 @@ def chain_alpha_vs_eps(ctx: Context) -> Report:
             "K uniform": vals["alpha_K_uniform"], "K normal": vals["alpha_K_normal"]},
            ax=a1, xlabel="randomness eps", ylabel="decay rate alpha [1/m]")
     a1.axvline(vals["eps_c"], ls=":", c="k", lw=0.8)
-    ratio = {d: [alpha(c.fit_K) / alpha(c.fit_F) for c in scan[d]] for d in scan}
+    ratio = {d: [alpha(c.fit.fit_K) / alpha(c.fit.fit_F) for c in scan[d]] for d in scan}
     series({d: eps for d in ratio}, ratio, ax=a2, xlabel="randomness eps", ylabel="alpha_K / alpha_F")
     a2.axhline(5 / 3, ls="--", c="k", lw=0.8)
     fig.tight_layout()
     notes = [RULE_NOTE, "eps_c: the quadratic a eps^2 fitted to eps <= 0.3 meets the plateau (mean alpha_F of the "
              "three largest eps, uniform); beta_F, beta_K: means over cases with an accepted regime II"]
-    return Report(values=json_safe(vals), thesis={"alpha_K_over_alpha_F": 5 / 3}, results=_results(allfits),
+    return Report(values=json_safe(vals), thesis={"alpha_K_over_alpha_F": 5 / 3}, results=_results(allruns),
                   figures={"alpha_vs_eps": fig}, notes=notes + short_window_note(allfits))
 
 
 @register("chain-force-vs-eps")
 def chain_force_vs_eps(ctx: Context) -> Report:
     eps, scan = _alpha_scan(ctx, dists=("uniform",))
-    fits = scan["uniform"]
-    n_random = SIZES[ctx.mode].n_random
+    runs = scan["uniform"]
+    n_random = runs[0].chain.n_random
     beads = {b: int(round(b * n_random / 1000)) if ctx.quick else b for b in (150, 550, 950)}
     vals = {"eps": eps}
     for b, idx in beads.items():
-        vals[f"bead{b}"] = [float(c.force[c.chain.n_ordered + idx - 1]) for c in fits]
+        vals[f"bead{b}"] = [float(c.fit.force[c.chain.n_ordered + idx - 1]) for c in runs]
     vals["bead_index_used"] = beads
     fig, (ax,) = new_figure(1, 1, width=5.5)
     series({f"bead {b}": eps for b in beads}, {f"bead {b}": vals[f"bead{b}"] for b in beads}, ax=ax,
@@ -184,15 +223,15 @@ def chain_force_vs_eps(ctx: Context) -> Report:
     notes = ["beads counted from the interface (1 = first random bead)"]
     if ctx.quick:
         notes.append(f"quick: {n_random} random beads, beads 150/550/950 scaled to {list(beads.values())}")
-    return Report(values=json_safe(vals), results=_results(fits), figures={"force_vs_eps": fig}, notes=notes)
+    return Report(values=json_safe(vals), results=_results(runs), figures={"force_vs_eps": fig}, notes=notes)
 
 
 @register("chain-velocity-scaling")
 def chain_velocity_scaling(ctx: Context) -> Report:
     eps = [0.3, 0.9] if ctx.quick else [round(0.1 * i, 1) for i in range(1, 10)]
-    slow = chains_for(ctx, [(e, "uniform") for e in eps])
-    fast = [with_velocity(c, 10.0) for c in slow]
-    r1, r10 = run_cases(slow), run_cases(fast)
+    slow = chains_for([(e, "uniform") for e in eps], ctx.mode, ctx.seed)
+    fast = [replace(c, impact_velocity=10.0) for c in slow]
+    r1, r10 = [run_case(ctx, c) for c in slow], [run_case(ctx, c) for c in fast]
     ratios, per_bead = {}, {}
     for c, a, b in zip(slow, r1, r10):
         sl = slice(c.n_ordered, c.n)
@@ -218,33 +257,33 @@ def chain_velocity_scaling(ctx: Context) -> Report:
 
 
 # ------------------------------------------------------------------ other sources of randomness
+RUN_NOTE = (f"run length: {runlength.FIRST_GUESS:g} ordered travel times, extended while the pulse front has not "
+            "reached the far-end bead in every realization (front speed and decay measured at the front, "
+            "V = A F^(1/6); granlammps.analysis.runlength.front_arrival); run_lengths_over_ordered_travel lists "
+            "the lengths tried")
+
+
+def _run_lengths(res) -> list[float]:
+    prov = res.provenance
+    return [d / prov["ordered_travel_time_s"] for d in prov.get("run_lengths_s", [])]
+
+
 def _source_report(ctx, prop: str, fig_name: str):
     cases = [(e, "uniform") for e in ([0.2, 0.5, 0.8] if ctx.quick else [0.1, 0.3, 0.5, 0.7, 0.8])]
-    fits, fig = _decay_report(ctx, cases, "F", prop=prop)
-    mass, _ = _fits(ctx, cases, "mass")
-    for c, ax in ((c, ax) for c in mass for ax in fig.axes):
-        ax.plot(c.x[c.x > 0], c.force[c.x > 0], lw=0.6, c="gray", alpha=0.6)
+    runs, fig = _decay_report(ctx, cases, "F", prop=prop)
+    mass = cases_for(ctx, cases, "mass")
+    for f, ax in ((c.fit, ax) for c in mass for ax in fig.axes):
+        ax.plot(f.x[f.x > 0], f.force[f.x > 0], lw=0.6, c="gray", alpha=0.6)
     fig.axes[0].plot([], [], c="gray", lw=0.6, label="random mass (same eps)")
     fig.axes[0].legend(fontsize=7, ncol=2)
-    values = {"alpha_F_per_m": {c.chain.key: alpha(c.fit_F) for c in fits},
-              "alpha_F_mass_per_m": {c.chain.key: alpha(c.fit_F) for c in mass},
-              "beta_F": mean_beta([c.fit_F for c in fits]),
-              "transition_bead": {c.chain.key: transition_bead(c.fit_F, R0) for c in fits},
-              "run_lengths_over_ordered_travel": {c.chain.key: _run_lengths(c.chain) for c in fits}}
-    notes = [RULE_NOTE, TRANSITION_NOTE, RUN_NOTE] + short_window_note(fits + mass)
-    return Report(values=json_safe(values), results=_results(fits), figures={fig_name: fig}, notes=notes)
-
-
-RUN_NOTE = (f"run length: {DURATION_FACTOR:g} ordered travel times, extended while the pulse front has not reached the far-end bead "
-            "in every realization (front speed and decay measured at the front, V = A F^(1/6); "
-            "granlammps.reproduce.chain_study.needed_duration); run_lengths_over_ordered_travel lists the lengths tried")
-
-
-def _run_lengths(chain) -> list[float]:
-    from granlammps.reproduce.chain_study import ordered_travel_time, run_case
-
-    prov = run_case(chain).provenance
-    return [d / ordered_travel_time(chain) for d in prov.get("run_lengths_s", [])]
+    fits = [c.fit for c in runs]
+    values = {"alpha_F_per_m": {f.key: alpha(f.fit_F) for f in fits},
+              "alpha_F_mass_per_m": {c.fit.key: alpha(c.fit.fit_F) for c in mass},
+              "beta_F": mean_beta([f.fit_F for f in fits]),
+              "transition_bead": {c.fit.key: transition_bead(c.fit.fit_F, c.chain.radius) for c in runs},
+              "run_lengths_over_ordered_travel": {c.fit.key: _run_lengths(c.result) for c in runs}}
+    notes = [RULE_NOTE, TRANSITION_NOTE, RUN_NOTE] + short_window_note(fits + [c.fit for c in mass])
+    return Report(values=json_safe(values), results=_results(runs), figures={fig_name: fig}, notes=notes)
 
 
 @register("chain-random-modulus")
@@ -262,16 +301,16 @@ def chain_random_radius(ctx: Context) -> Report:
 @register("chain-alpha-sources")
 def chain_alpha_sources(ctx: Context) -> Report:
     eps = eps_grid(ctx)
-    vals, results, allfits = {"eps": [0.0] + eps}, {}, []
+    vals, results, allruns = {"eps": [0.0] + eps}, {}, []
     for prop in ("mass", "E", "radius"):
-        fits, _ = _fits(ctx, [(e, "uniform") for e in eps], prop)
-        allfits += fits
-        vals[f"alpha_F_{prop}"] = [0.0] + [alpha(c.fit_F) for c in fits]
-        results.update(_results(fits))
+        runs = cases_for(ctx, [(e, "uniform") for e in eps], prop)
+        allruns += runs
+        vals[f"alpha_F_{prop}"] = [0.0] + [alpha(c.fit.fit_F) for c in runs]
+        results.update(_results(runs))
     fig, (ax,) = new_figure(1, 1, width=5.5)
     series({p: vals["eps"] for p in ("mass", "E", "radius")}, {p: vals[f"alpha_F_{p}"] for p in ("mass", "E", "radius")},
            ax=ax, xlabel="randomness eps (uniform)", ylabel="decay rate alpha_F [1/m]")
     fig.tight_layout()
-    vals["run_lengths_over_ordered_travel"] = {f"{c.chain.prop}-{c.chain.key}": _run_lengths(c.chain) for c in allfits}
+    vals["run_lengths_over_ordered_travel"] = {f"{c.chain.prop}-{c.chain.key}": _run_lengths(c.result) for c in allruns}
     return Report(values=json_safe(vals), results=results, figures={"alpha_sources": fig},
-                  notes=[RULE_NOTE, RUN_NOTE] + short_window_note(allfits))
+                  notes=[RULE_NOTE, RUN_NOTE] + short_window_note([c.fit for c in allruns]))

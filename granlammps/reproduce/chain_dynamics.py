@@ -1,20 +1,75 @@
-"""Chapter-2 reproductions about the dynamics: snapshots, arrival, energies, virial, LAMMPS cross-check."""
+"""Chapter-2 reproductions about the dynamics: snapshots, arrival, energies, virial, LAMMPS cross-check.
+
+Sizes: ``inputs/random-chain.toml``.  Each case is an ensemble of ordered +
+random chains (granlammps.build.random_chain) on the chain engine, run until the
+pulse front has passed the far end (granlammps.analysis.runlength) unless the
+experiment fixes the duration; finished ensembles are kept under ``<out>/cache``.
+"""
 from __future__ import annotations
 
-from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 
-from granlammps.analysis import energetics, pulses, solitary
-from granlammps.engines import run
-from granlammps.observe.observables import Observables
+import granlammps
+from granlammps.analysis import energetics, pulses, runlength, solitary
+from granlammps.analysis.decay_rates import fit_profiles, short_window_note
+from granlammps.analysis.values import json_safe
+from granlammps.analysis.windows import Window
+from granlammps.build.random_chain import RandomChain, chains_for, family_settings, family_size
+from granlammps.observe import Energy, Every, PeakForce, PeakKE, Snapshot, Virial
 from granlammps.plots import new_figure, series
-from granlammps.theory import random_chain as theory
 from granlammps.reproduce import Context, Report, register
-from granlammps.reproduce.chain_study import (SIZES, Size, chains_for, duration_for, fit_case, json_safe, ordered_speed, run_case,
-                          run_cases, short_window_note)
+from granlammps.scene.chain import ChainScene
+from granlammps.theory import random_chain as theory
 
-R0 = 5e-3
+#: [m/s] below the ordered solitary-wave speed at 1 m/s (~450 m/s): the speed run lasts until the wave
+#: has crossed its chain
+SLOWEST_SPEED = 300.0
+
+
+# ------------------------------------------------------------------ runs
+@lru_cache(maxsize=None)
+def ordered_speed(velocity: float, radius: float) -> float:
+    """Solitary-wave speed [m/s] of the ordered steel chain struck at ``velocity`` [m/s] (beads of
+    ``radius`` [m], length from ``[ordered-speed]`` of inputs/random-chain.toml)."""
+    n = family_settings("ordered-speed")["n_beads"]
+    scene = ChainScene.uniform(n, radius=radius, impact_velocity=velocity, duration=n * 2 * radius / SLOWEST_SPEED,
+                               observers=(PeakForce(Every(1)),))
+    res = granlammps.run(scene, "chain")
+    return solitary.speed(scene.positions, res["peak_force_time"][0], Window(n // 4, 3 * n // 4))
+
+
+def _observers(dt: float, histories_dt: float | None) -> tuple:
+    """Peaks every step; u, v of every bead every ``histories_dt`` [s] if given, else energies and the
+    virial every ``sample_s`` of the family file."""
+    peaks = (PeakForce(Every(1)), PeakKE(Every(1)))
+    if histories_dt is not None:
+        return (Snapshot(Every(max(1, int(round(histories_dt / dt))))),) + peaks
+    every = Every(max(1, int(round(family_settings("time")["sample_s"] / dt))))
+    return (Energy(every), Virial(every)) + peaks
+
+
+def _travel(chain: RandomChain) -> float:
+    """Time [s] the ordered solitary wave needs to cross ``chain``."""
+    return runlength.travel_time(chain.n, chain.radius, ordered_speed(chain.impact_velocity, chain.radius))
+
+
+def run_case(ctx: Context, chain: RandomChain, duration: float | None = None, histories_dt: float | None = None):
+    """The realizations of ``chain`` as one batch, for ``duration`` [s] or (None) until the front passed
+    the far end; ``histories_dt`` [s]: record u, v of every bead that often."""
+    spc = family_settings("time")["steps_per_contact"]
+
+    def run_for(d: float):
+        ens = chain.timed(d, spc, lambda dt: _observers(dt, histories_dt))
+        res = granlammps.run(ens, "chain", store=ctx.out.parent / "cache", comm=ctx.comm)
+        res.arrays.update(chain.layout())
+        return res
+
+    if duration is not None:
+        return run_for(duration)
+    speed = ordered_speed(chain.impact_velocity, chain.radius)
+    return runlength.run_to_far_end(run_for, chain.n_ordered, chain.n, chain.radius, speed)
 
 
 def _snapshot_force(res, b: int = 0):
@@ -24,12 +79,11 @@ def _snapshot_force(res, b: int = 0):
 # ------------------------------------------------------------------ snapshots / x-t
 @register("chain-snapshots")
 def chain_snapshots(ctx: Context) -> Report:
-    n_random = 300 if ctx.quick else 1600
-    size = Size(SIZES[ctx.mode].n_ordered, n_random, 1)
-    (chain,) = chains_for(ctx, [(0.3, "uniform")], size=size)
-    duration = duration_for(chain)
+    size = family_size(ctx.mode, "chain-snapshots")
+    (chain,) = chains_for([(0.3, "uniform")], ctx.mode, ctx.seed, experiment="chain-snapshots")
+    duration = runlength.FIRST_GUESS * _travel(chain)
     scale = duration / 0.045 if ctx.quick else 1.0
-    res = run_case(chain, duration=max(duration, 0.036 * scale), histories_dt=10e-6 if ctx.quick else 20e-6)
+    res = run_case(ctx, chain, duration=max(duration, 0.036 * scale), histories_dt=size["history_s"])
     F = _snapshot_force(res)
     tr = pulses.track(res["time"], F)
     x = res["x"][0]
@@ -64,7 +118,7 @@ def chain_snapshots(ctx: Context) -> Report:
         "transition_x_m": float(x[tr.transition_bead]) if tr.transition_bead >= 0 else None,
         "transition_bead": int(tr.transition_bead - chain.n_ordered + 1) if tr.transition_bead >= 0 else None,
     }
-    notes = [f"one realization, {chain.n_ordered} ordered + {n_random} random beads; rules of "
+    notes = [f"one realization, {chain.n_ordered} ordered + {chain.n_random} random beads; rules of "
              "granlammps.analysis.pulses (lead window 10 beads, front at 1 % of the maximum, silent < 20 %)"]
     if tr.transition_index < 0:
         notes.append("transition_*: null, the global maximum never left the leading pulse for "
@@ -76,11 +130,10 @@ def chain_snapshots(ctx: Context) -> Report:
 
 @register("chain-energy-profile")
 def chain_energy_profile(ctx: Context) -> Report:
-    size = replace(SIZES[ctx.mode], realizations=1)
-    (chain,) = chains_for(ctx, [(0.8, "uniform")], size=size)
-    duration = duration_for(chain)
+    (chain,) = chains_for([(0.8, "uniform")], ctx.mode, ctx.seed, experiment="chain-energy-profile")
+    duration = runlength.FIRST_GUESS * _travel(chain)
     t_snap = 0.5 * duration
-    res = run_case(chain, duration=duration, histories_dt=t_snap)
+    res = run_case(ctx, chain, duration=duration, histories_dt=t_snap)
     j = int(np.argmin(np.abs(res["time"] - t_snap)))
     u, v, m, k = res["u_history"][0, j], res["v_history"][0, j], res["masses"][0], res["stiffness"][0]
     d = np.maximum(u[:-1] - u[1:], 0.0)
@@ -109,31 +162,32 @@ def chain_energy_profile(ctx: Context) -> Report:
 
 
 # ------------------------------------------------------------------ arrival (2.12-2.15)
-def _arrival_sim(fc, res):
+def _arrival_sim(chain, fit, res):
     """Per random bead: mean peak time [s] after the interface crossing, x [m], F_m [N]."""
-    c = fc.chain
     t = np.mean(res["peak_force_time"], axis=0)
-    sl = slice(c.n_ordered, c.n - max(1, int(0.05 * c.n_random)))
-    return t[sl] - t[c.n_ordered - 1], fc.x[sl], fc.force[sl] * fc.F0
+    sl = slice(chain.n_ordered, chain.n - max(1, int(0.05 * chain.n_random)))
+    return t[sl] - t[chain.n_ordered - 1], fit.x[sl], fit.force[sl] * fit.F0
 
 
 @register("chain-arrival")
 def chain_arrival(ctx: Context) -> Report:
     cases = [(0.2, "uniform"), (0.9, "uniform"), (0.1, "normal"), (0.2, "normal"), (0.3, "normal"), (0.4, "normal")]
-    chains = chains_for(ctx, cases)
-    fits = [fit_case(c, r) for c, r in zip(chains, run_cases(chains))]
-    speed = ordered_speed(1.0, R0)
+    chains = chains_for(cases, ctx.mode, ctx.seed)
+    runs = [run_case(ctx, c) for c in chains]
+    fits = [fit_profiles(c.key, f"{c.prop}-{c.key}", c.mean_positions(), r["peak_force"], r["peak_ke"], c.n_ordered,
+                         fit=c.eps > 0) for c, r in zip(chains, runs)]
+    speed = ordered_speed(chains[0].impact_velocity, chains[0].radius)
     A = speed / fits[0].F0 ** (1 / 6)  # V = A F^(1/6) with the total force of the ordered part
     arr, amp, curves = {}, {}, {}
-    for fc, r in zip(fits, (run_case(c) for c in chains)):
-        t, x, F = _arrival_sim(fc, r)
+    for c, fc, r in zip(chains, fits, runs):
+        t, x, F = _arrival_sim(c, fc, r)
         f = fc.fit_F
         beta, F02 = (f.beta, f.F02 * fc.F0) if f.regime2 else (None, None)
         xs, Fs = theory.pulse(t, A, f.alpha, f.F01 * fc.F0, beta, F02)
         ok = t > 0
-        arr[fc.chain.key] = float(np.sqrt(np.mean(((xs[ok] - x[ok]) / x[ok]) ** 2)))
-        amp[fc.chain.key] = float(np.sqrt(np.mean(((Fs[ok] - F[ok]) / F[ok]) ** 2)))
-        curves[fc.chain.key] = (t, x, F, xs, Fs)
+        arr[fc.key] = float(np.sqrt(np.mean(((xs[ok] - x[ok]) / x[ok]) ** 2)))
+        amp[fc.key] = float(np.sqrt(np.mean(((Fs[ok] - F[ok]) / F[ok]) ** 2)))
+        curves[fc.key] = (t, x, F, xs, Fs)
     fig, (a1, a2) = new_figure(2, 1, width=5.5)
     for key in ("0.2U", "0.9U"):
         t, x, F, xs, Fs = curves[key]
@@ -147,26 +201,27 @@ def chain_arrival(ctx: Context) -> Report:
     a2.set_xlabel("time after the interface t [ms]"), a2.set_ylabel("F_m [N] (dashed: 2.13/2.15)"), a2.legend(fontsize=7)
     fig.tight_layout()
     values = {"arrival_rms_rel_err": arr, "amplitude_rms_rel_err": amp, "A_total_used": A,
-              "fits": {fc.chain.key: fc.fit_F.as_dict() for fc in fits}}
+              "fits": {fc.key: fc.fit_F.as_dict() for fc in fits}}
     notes = ["simulated pulse: per bead, the ensemble-mean time of its peak force (t = 0 at the last ordered bead) "
              "and F_m; semi-analytics with the decay fits of the case and A = V_s/F0^(1/6) of the ordered part "
              "(total force, the force the fits use)"]
-    return Report(values=json_safe(values), results={c.key: run_case(c) for c in chains}, figures={"arrival": fig},
+    return Report(values=json_safe(values), results={c.key: r for c, r in zip(chains, runs)}, figures={"arrival": fig},
                   notes=notes + short_window_note(fits))
 
 
 # ------------------------------------------------------------------ energetics
-def _energy_cases(ctx):
-    return [(e, "uniform") for e in ([0.0, 0.3, 0.6, 0.9] if ctx.quick else [round(0.1 * i, 1) for i in range(10)])]
+def _energy_chains(ctx) -> list[RandomChain]:
+    eps = [0.0, 0.3, 0.6, 0.9] if ctx.quick else [round(0.1 * i, 1) for i in range(10)]
+    return chains_for([(e, "uniform") for e in eps], ctx.mode, ctx.seed)
 
 
 @register("chain-ensemble-energy")
 def chain_ensemble_energy(ctx: Context) -> Report:
-    chains = chains_for(ctx, _energy_cases(ctx))
-    rs = run_cases(chains)
+    chains = _energy_chains(ctx)
+    rs = [run_case(ctx, c) for c in chains]
     fig, (ax,) = new_figure(1, 1, width=6)
     means = {}
-    travel = chains[0].n * 2 * R0 / ordered_speed(1.0, R0)
+    travel = _travel(chains[0])
     for c, r in zip(chains, rs):
         ke, pe = energetics.normalised(r["ke"], r["pe"], c.impact_energy)
         tau = r["time"] * c.tau_per_s
@@ -185,9 +240,9 @@ def chain_ensemble_energy(ctx: Context) -> Report:
 
 @register("chain-virial-sums")
 def chain_virial_sums(ctx: Context) -> Report:
-    chains = chains_for(ctx, _energy_cases(ctx))
-    rs = run_cases(chains)
-    travel = chains[0].n * 2 * R0 / ordered_speed(1.0, R0)
+    chains = _energy_chains(ctx)
+    rs = [run_case(ctx, c) for c in chains]
+    travel = _travel(chains[0])
     T, V, err = [], [], []
     for c, r in zip(chains, rs):
         sel = r["time"] <= travel
@@ -213,16 +268,16 @@ def chain_virial_sums(ctx: Context) -> Report:
 # ------------------------------------------------------------------ LAMMPS cross-check
 @register("chain-random-crosscheck")
 def chain_random_crosscheck(ctx: Context) -> Report:
-    n_ord, n_ran = (50, 100)
-    (chain,) = chains_for(ctx, [(0.5, "uniform")], size=Size(n_ord, n_ran, 1))
-    dt = 2.5e-8
-    duration = duration_for(chain)
-    steps = int(np.ceil(duration / dt))
-    obs = Observables(every=40, peak_every=4, peak_force=True, energy=True)
-    scene = chain.scene(0, dt, steps, obs)
-    c = run(scene, "chain")
-    lmp = run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps" if ctx.rank == 0 else None)
-    w = solitary.Window(10, n_ord - 5)
+    size = family_size(ctx.mode, "chain-random-crosscheck")
+    (chain,) = chains_for([(0.5, "uniform")], ctx.mode, ctx.seed, experiment="chain-random-crosscheck")
+    dt = size["dt_s"]
+    steps = int(np.ceil(runlength.FIRST_GUESS * _travel(chain) / dt))
+    obs = (Energy(Every(size["every"])), PeakForce(Every(size["peak_every"])))
+    scene = chain.ensemble(dt, steps, obs).member(0)
+    c = granlammps.run(scene, "chain")
+    lmp = granlammps.run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps" if ctx.rank == 0 else None)
+    n_ord = chain.n_ordered
+    w = Window(10, n_ord - 5)
     F0 = solitary.amplitude(c["peak_force"][0], w)
     diff = np.abs(lmp["peak_force"][0] - c["peak_force"][0])
     fig, (a1, a2) = new_figure(2, 1, width=5.5)

@@ -1,25 +1,26 @@
-"""Scenes: what is simulated (beads, materials, impact, time, observables).
+"""Chain scenes: N spheres along x, bead 0 struck with ``impact_velocity`` [m/s] towards +x.
 
-A :class:`ChainScene` is a 1D chain of N spheres along x, bead 0 struck with
-``impact_velocity`` [m/s] towards +x.  Both engines run it: the chain engine
-through :meth:`ChainScene.to_system`, LAMMPS through :meth:`ChainScene.to_particles`.
-All quantities are SI: m, kg, s, Pa.
+A :class:`ChainScene` knows no engine: the chain engine and LAMMPS each build
+what they need from it (granlammps.engines.chain.system, granlammps.engines.lammps.particles).
+Optional :class:`ChainRandomness` makes the mass, Young's modulus or radius of
+the beads from ``first`` on random (SPEC.md §2); realization k draws from
+child k of ``SeedSequence(seed)`` (granlammps.build.randomness), so an
+:class:`~granlammps.scene.ensemble.Ensemble` of the scene has reproducible
+members whatever their number.  All quantities are SI: m, kg, s, Pa.
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from granlammps.physics import contact
-from granlammps.engines.chain.system import ChainSystem
+from granlammps.build.randomness import DISTRIBUTIONS, check_eps, random_factors, realization_rngs
 from granlammps.errors import ScenarioError, require
-from granlammps.physics.materials import STEEL, Material, material
-from granlammps.observe.observables import Observables
-from granlammps.engines.lammps.particles import Particles
-from granlammps.physics.timestep import suggest_dt  # noqa: F401  (kept importable from here)
+from granlammps.observe.observers import Span, validate_all
+from granlammps.physics import contact
+from granlammps.physics.materials import STEEL, Material
+
+PROPERTIES = ("mass", "E", "radius")
 
 
 def _check(values: np.ndarray, ok: np.ndarray, name: str, allowed: str) -> None:
@@ -35,14 +36,35 @@ def _per_bead(value, n: int, name: str) -> np.ndarray:
     return arr
 
 
+@dataclass(frozen=True)
+class ChainRandomness:
+    """Random ``prop`` ("mass", "E" or "radius" at constant density) of beads ``first`` ..
+    N-1 with degree ``eps`` in [0, 1), distribution ``dist`` (SPEC.md §2)."""
+
+    prop: str = "mass"
+    dist: str = "uniform"
+    eps: float = 0.0
+    first: int = 0
+
+    def __post_init__(self):
+        require(self.prop in PROPERTIES, "randomness.prop", f"one of {PROPERTIES}", self.prop)
+        require(self.dist in DISTRIBUTIONS, "randomness.dist", f"one of {DISTRIBUTIONS}", self.dist)
+        object.__setattr__(self, "eps", check_eps(self.eps))
+        ok = isinstance(self.first, (int, np.integer)) and not isinstance(self.first, bool) and self.first >= 0
+        require(ok, "randomness.first", "an integer >= 0 (index of the first random bead)", self.first)
+
+
 @dataclass
 class ChainScene:
     """A 1D Hertz chain struck at bead 0.
 
-    radii [m], masses [kg], E [Pa], nu [-]: per bead (N,).
+    radii [m], masses [kg], E [Pa], nu [-]: per bead (N,) (the mean chain if random).
     gaps [m]: (N-1,) initial gap of each contact (0 = just touching).
     impact_velocity [m/s] given to bead 0; dt [s]; steps.
     precompression [m]: uniform static overlap of every contact (chain engine).
+    observers: what the run records (granlammps.observe).
+    density [kg/m^3]: per bead, needed only by random radius (mass follows R^3).
+    randomness, seed, realization: random beads, and which realization this scene is.
     """
 
     radii: np.ndarray
@@ -52,11 +74,14 @@ class ChainScene:
     impact_velocity: float
     dt: float
     steps: int
-    observables: Observables = field(default_factory=Observables)
+    observers: tuple = ()
     gaps: np.ndarray | None = None
     precompression: float = 0.0
     name: str = "chain"
     seed: int | None = None
+    density: np.ndarray | None = None
+    randomness: ChainRandomness | None = None
+    realization: int = 0
 
     def __post_init__(self):
         n = len(np.atleast_1d(self.radii))
@@ -66,6 +91,8 @@ class ChainScene:
         self.E = _per_bead(self.E, n, "chain.E_Pa")
         self.nu = _per_bead(self.nu, n, "chain.nu")
         self.gaps = np.zeros(n - 1) if self.gaps is None else _per_bead(self.gaps, n - 1, "chain.gaps_m")
+        if self.density is not None:
+            self.density = _per_bead(self.density, n, "chain.density_kg_per_m3")
         self.validate()
 
     def validate(self) -> None:
@@ -80,55 +107,45 @@ class ChainScene:
         require(self.dt > 0, "time.dt_s", "> 0 s", self.dt)
         require(int(self.steps) == self.steps and self.steps >= 1, "time.duration_s", "> 0 s (at least one step)", self.steps)
         self.steps = int(self.steps)
-        self.observables.check_indices(self.n)
+        r = self.randomness
+        if r is not None:
+            require(r.first < self.n, "randomness.first", f"a bead index in [0, {self.n - 1}]", r.first)
+            require(r.eps == 0 or self.seed is not None, "seed", "an integer >= 0 (random beads need a seed)")
+            require(r.prop != "radius" or self.density is not None, "chain.density_kg_per_m3",
+                    "given for random radius (mass = 4/3 pi R^3 rho)")
+        require(int(self.realization) == self.realization and self.realization >= 0, "realization", ">= 0",
+                self.realization)
+        self.observers = validate_all(self.observers, self.span())
 
     # ------------------------------------------------------------------ build
     @classmethod
-    def uniform(
-        cls,
-        n: int,
-        radius: float = 5e-3,
-        mat: Material = STEEL,
-        impact_velocity: float = 1.0,
-        duration: float = 1e-3,
-        dt: float | None = None,
-        observables: Observables | None = None,
-        **kw,
-    ) -> "ChainScene":
-        """An ordered chain of ``n`` identical spheres; dt defaults to :func:`suggest_dt`."""
+    def uniform(cls, n: int, radius: float = 5e-3, mat: Material = STEEL, impact_velocity: float = 1.0,
+                duration: float = 1e-3, dt: float | None = None, observers=(), **kw) -> "ChainScene":
+        """An ordered chain of ``n`` identical spheres; dt defaults to the one dt rule
+        (:func:`granlammps.physics.timestep.suggest_dt`)."""
         require(int(n) == n and n >= 2, "chain.n_beads", "an integer >= 2", n)
         require(radius > 0, "chain.radius_m", "> 0 m", radius)
         mass = 4.0 / 3.0 * np.pi * radius**3 * mat.rho
-        scene = cls(
-            radii=np.full(n, radius), masses=np.full(n, mass), E=np.full(n, mat.E), nu=np.full(n, mat.nu),
-            impact_velocity=impact_velocity, dt=1.0, steps=1, observables=observables or Observables(), **kw,
-        )
+        scene = cls(radii=np.full(n, radius), masses=np.full(n, mass), E=np.full(n, mat.E), nu=np.full(n, mat.nu),
+                    impact_velocity=impact_velocity, dt=1.0, steps=1, observers=tuple(observers),
+                    density=np.full(n, mat.rho), **kw)
         return scene.with_duration(duration, dt)
 
     def with_duration(self, duration: float, dt: float | None = None) -> "ChainScene":
-        """A copy that runs for ``duration`` [s] with step ``dt`` [s].
-
-        dt defaults to :func:`granlammps.physics.timestep.suggest_dt`; a given dt above
-        the stability limit is refused, one above the accuracy fraction warns
-        (:func:`granlammps.physics.timestep.check_dt`).
-        """
+        """A copy that runs for ``duration`` [s] with step ``dt`` [s] (default: the dt rule;
+        a given dt above the stability limit is refused, above the accuracy fraction warned)."""
         from granlammps.physics.timestep import timed
 
         return timed(self, duration, dt)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "ChainScene":
-        """Build from a parsed scene file (see ``inputs/*.toml``)."""
-        return _scene_from_dict(data)
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> "ChainScene":
-        return _scene_from_dict(_read_toml(path))
 
     # ---------------------------------------------------------------- derived
     @property
     def n(self) -> int:
         return len(self.radii)
+
+    def span(self) -> Span:
+        """What observers are checked against (a chain: layer = bead, contact c joins c and c+1)."""
+        return Span(n_particles=self.n, n_layers=self.n, chain=True, n_steps=self.steps, dt=self.dt)
 
     @property
     def densities(self) -> np.ndarray:
@@ -137,9 +154,36 @@ class ChainScene:
 
     @property
     def contact_stiffness(self) -> np.ndarray:
-        """k of contact (c, c+1) [N/m^1.5], (N-1,)."""
-        r, E, nu = self.radii, self.E, self.nu
-        return contact.stiffness(E[:-1], nu[:-1], r[:-1], E[1:], nu[1:], r[1:])
+        """k of contact (c, c+1) [N/m^1.5], (N-1,), of this realization."""
+        b = self.beads(1, start=self.realization)
+        return self.stiffness_of(b)[0]
+
+    @staticmethod
+    def stiffness_of(beads: dict) -> np.ndarray:
+        """Hertz constants (B, N-1) [N/m^1.5] of bead arrays from :meth:`beads`."""
+        r, E, nu = beads["radii"], beads["E"], beads["nu"]
+        return contact.stiffness(E[:, :-1], nu[:, :-1], r[:, :-1], E[:, 1:], nu[:, 1:], r[:, 1:])
+
+    def beads(self, count: int = 1, start: int | None = None) -> dict[str, np.ndarray]:
+        """Per-bead radii [m], masses [kg], E [Pa], nu of realizations ``start`` .. ``start+count-1``
+        (default: this scene's), each (count, N)."""
+        start = self.realization if start is None else start
+        B, N = count, self.n
+        radii, masses = np.broadcast_to(self.radii, (B, N)).copy(), np.broadcast_to(self.masses, (B, N)).copy()
+        E, nu = np.broadcast_to(self.E, (B, N)).copy(), np.broadcast_to(self.nu, (B, N)).copy()
+        r = self.randomness
+        if r is not None and r.eps > 0:
+            fac = np.ones((B, N))
+            rngs = realization_rngs(self.seed, start + B)[start:]
+            fac[:, r.first:] = np.stack([random_factors(g, N - r.first, r.eps, r.dist) for g in rngs])
+            if r.prop == "mass":
+                masses = masses * fac
+            elif r.prop == "E":
+                E = E * fac
+            else:
+                radii = radii * fac
+                masses = 4.0 / 3.0 * np.pi * radii**3 * self.density
+        return {"radii": radii, "masses": masses, "E": E, "nu": nu}
 
     @property
     def positions(self) -> np.ndarray:
@@ -156,93 +200,29 @@ class ChainScene:
     def duration(self) -> float:
         return self.dt * self.steps
 
-    def to_system(self) -> ChainSystem:
-        """The chain engine's arrays (batch of one)."""
-        k = self.contact_stiffness
-        delta0 = self.precompression - self.gaps
-        v0 = np.zeros(self.n)
-        v0[0] = self.impact_velocity
-        load = k[0] * self.precompression**1.5
-        return ChainSystem(masses=self.masses[None], k=k[None], delta0=delta0[None], v0=v0[None], end_load=np.array([load]))
+    def contact_table(self, count: int = 1, start: int | None = None):
+        """The time-step rule's view (:class:`granlammps.physics.timestep.ContactTable`) of realizations
+        ``start`` .. ``start+count-1``: nearest-neighbour contacts, reference overlaps, impact energy."""
+        from granlammps.physics.timestep import ContactTable
 
-    def to_particles(self) -> Particles:
-        """Spheres for LAMMPS: one type per distinct (E, nu) pair."""
-        require(self.precompression == 0, "chain.precompression_m", "0 for the LAMMPS engine (use --engine chain)", self.precompression)
-        pos = np.zeros((self.n, 3))
-        pos[:, 0] = self.positions
-        vel = np.zeros((self.n, 3))
-        vel[0, 0] = self.impact_velocity
-        return Particles.from_per_sphere(
-            positions=pos, radii=self.radii, densities=self.densities, E=self.E, nu=self.nu,
-            velocities=vel, periodic=(False, False, False), dimension=3, axis=0,
-        )
+        b = self.beads(count, start)
+        m = b["masses"]
+        i = np.arange(self.n - 1)
+        delta0 = np.broadcast_to(self.precompression - self.gaps, (count, self.n - 1))
+        v0 = np.zeros_like(m)
+        v0[:, 0] = self.impact_velocity
+        # A chain at rest has no impact time scale: count it as struck at 1 um/s.
+        energy = np.maximum(0.5 * np.sum(m * v0**2, axis=1), 0.5 * np.max(m, axis=1) * 1e-12)
+        return ContactTable(masses=m, pairs=((i, i + 1, self.stiffness_of(b), delta0),), energy=energy)
 
+    def fingerprint(self) -> str:
+        """A hash of everything that determines the run (beads, impact, time, observers, randomness)."""
+        import hashlib
 
-_CHAIN_KEYS = {
-    "n_beads", "radius_m", "material", "E_Pa", "nu", "density_kg_per_m3", "mass_kg",
-    "impact_velocity_m_per_s", "precompression_m", "gaps_m",
-}
-
-
-def _scene_from_dict(data: dict) -> ChainScene:
-    """Parse ``{name, [chain], [time], [observables]}`` into a :class:`ChainScene`."""
-    for key in ("chain", "time"):
-        require(key in data, f"[{key}]", "a table present in the scene file")
-    c, t = data["chain"], data["time"]
-    unknown = set(c) - _CHAIN_KEYS
-    if unknown:
-        raise ScenarioError(f"chain: unknown key(s) {sorted(unknown)}; allowed: {sorted(_CHAIN_KEYS)}")
-    for key in ("n_beads", "radius_m", "impact_velocity_m_per_s"):
-        require(key in c, f"chain.{key}", "given (required field)")
-    require("duration_s" in t, "time.duration_s", "given (required field, > 0 s)")
-    n = c["n_beads"]
-    require(isinstance(n, int) and n >= 2, "chain.n_beads", "an integer >= 2", n)
-    mat = material(c["material"]) if "material" in c else None
-    require(mat is not None or ("E_Pa" in c and "nu" in c), "chain.material", "given, or both chain.E_Pa and chain.nu")
-    E = c.get("E_Pa", mat.E if mat else None)
-    nu = c.get("nu", mat.nu if mat else None)
-    radii = _per_bead(c["radius_m"], n, "chain.radius_m")
-    require(np.all(radii > 0), "chain.radius_m", "> 0 m", float(np.min(radii)))
-    if "mass_kg" in c:
-        masses = c["mass_kg"]
-    else:
-        rho = c.get("density_kg_per_m3", mat.rho if mat else None)
-        require(rho is not None, "chain.density_kg_per_m3", "given (or chain.mass_kg, or chain.material)")
-        rho = _per_bead(rho, n, "chain.density_kg_per_m3")
-        require(np.all(rho > 0), "chain.density_kg_per_m3", "> 0 kg/m^3", float(np.min(rho)))
-        masses = 4.0 / 3.0 * np.pi * radii**3 * rho
-    obs = Observables.from_dict(data.get("observables", {}))
-    scene = ChainScene(
-        radii=radii, masses=masses, E=E, nu=nu, impact_velocity=float(c["impact_velocity_m_per_s"]),
-        dt=1.0, steps=1, observables=obs, gaps=c.get("gaps_m"), precompression=float(c.get("precompression_m", 0.0)),
-        name=str(data.get("name", "chain")), seed=data.get("seed"),
-    )
-    return scene.with_duration(float(t["duration_s"]), t.get("dt_s"))
-
-
-def _read_toml(path: str | Path) -> dict:
-    path = Path(path)
-    try:
-        return tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ScenarioError(f"scene file {path}: cannot be read ({exc})") from exc
-
-
-def load_scene(path: str | Path):
-    """A scene file: ``[chain]`` gives a :class:`ChainScene`, ``[packing]`` a
-    :class:`~granlammps.scene.packing.PackingScene`."""
-    data = _read_toml(path)
-    if "packing" in data:
-        from granlammps.scene.packing import packing_scene_from_dict
-
-        return packing_scene_from_dict(data)
-    return _scene_from_dict(data)
-
-
-def bundled_scene(name: str):
-    """A scene file shipped in ``inputs/`` (e.g. ``"plane-equivalence-fcc.quick"``)."""
-    from importlib import resources
-
-    path = resources.files("granlammps.inputs").joinpath(f"{name}.toml")
-    require(path.is_file(), "scene", f"a file of inputs/ (no {name}.toml)", name)
-    return load_scene(Path(str(path)))
+        h = hashlib.sha1()
+        for arr in (self.radii, self.masses, self.E, self.nu, self.gaps):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        h.update(repr((self.impact_velocity, self.dt, self.steps, self.observers, self.precompression, self.seed,
+                       self.randomness, self.realization, None if self.density is None else self.density.tobytes()))
+                 .encode())
+        return h.hexdigest()

@@ -1,9 +1,10 @@
 """Scenes on 2D/3D packings: packing + materials + random masses + impact + time.
 
-``PackingScene.to_particles()`` gives the spheres for LAMMPS: one material
-per kind of sphere (0 = big / only kind, 1 = intruder), per-sphere random
-masses through per-atom density (SPEC.md §2 distributions, one SeedSequence
-child per realization), and the impact's initial velocities.  SI units.
+One material per kind of sphere (0 = big / only kind, 1 = intruder),
+per-sphere random masses (SPEC.md §2 distributions, one SeedSequence child
+per realization), and the impact's initial velocities.  The scene knows no
+engine: LAMMPS builds its particles from it (granlammps.engines.lammps.particles),
+the chain engine its 1D equivalent (granlammps.engines.chain.system).  SI units.
 """
 from __future__ import annotations
 
@@ -12,11 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granlammps.build import impacts
+from granlammps.physics import contact
 from granlammps.errors import ScenarioError, require
 from granlammps.physics.materials import STEEL, Material
-from granlammps.observe.observables import Observables
+from granlammps.observe.observers import Span, validate_all
 from granlammps.build.packings import Packing
-from granlammps.engines.lammps.particles import Particles
 from granlammps.build.randomness import check_eps, densities_from_mass_factors, random_factors, realization_rngs
 
 IMPACT_KINDS = ("planar", "point", "single")
@@ -67,7 +68,7 @@ class PackingScene:
     impact: Impact
     dt: float
     steps: int
-    observables: Observables = field(default_factory=Observables)
+    observers: tuple = ()
     materials: tuple[Material, ...] = (STEEL, STEEL)
     randomness: MassRandomness = field(default_factory=MassRandomness)
     seed: int = 12345
@@ -81,19 +82,19 @@ class PackingScene:
         n_kinds = int(self.packing.kinds.max()) + 1
         require(len(self.materials) >= n_kinds, "materials", f"one Material per sphere kind ({n_kinds})", len(self.materials))
         require(self.realization >= 0, "realization", ">= 0", self.realization)
-        obs = self.observables
-        obs.check_layers(self.packing.n_layers)
-        require(not obs.contact_forces, "observables.contact_forces", "empty for a packing (chain contacts; "
-                "use observables.layer_contacts)", obs.contact_forces)
-        for i in obs.velocity_beads:
-            require(0 <= i < self.packing.n, "observables.velocity_beads", f"sphere indices in [0, {self.packing.n - 1}]", i)
+        self.observers = validate_all(self.observers, self.span())
+
+    def span(self) -> Span:
+        """What observers are checked against: spheres, layers (a packing is no chain), steps, dt."""
+        return Span(n_particles=self.packing.n, n_layers=self.packing.n_layers, chain=False,
+                    n_steps=self.steps, dt=self.dt)
 
     @classmethod
     def timed(cls, packing: Packing, impact: Impact, duration: float, dt: float | None = None, **kw) -> "PackingScene":
         """A scene running for ``duration`` [s] with step ``dt`` [s].
 
-        dt defaults to :func:`granlammps.physics.timestep.suggest_dt`; a given dt above the
-        stability limit is refused, one above the accuracy fraction warns.
+        dt defaults to the one dt rule (:func:`granlammps.physics.timestep.suggest_dt`); a given dt
+        above the stability limit is refused, one above the accuracy fraction warns.
         """
         from granlammps.physics.timestep import timed
 
@@ -124,71 +125,38 @@ class PackingScene:
         h = hashlib.sha1()
         for arr in (self.packing.positions, self.packing.radii, self.packing.kinds, self.densities):
             h.update(np.ascontiguousarray(arr).tobytes())
-        h.update(repr((self.impact, self.dt, self.steps, self.observables, self.materials, self.packing.periodic)).encode())
+        h.update(repr((self.impact, self.dt, self.steps, self.observers, self.materials, self.packing.periodic)).encode())
         return h.hexdigest()
 
-    def to_particles(self) -> Particles:
-        """Spheres for LAMMPS, box padded by one diameter in free directions."""
+    def kind_values(self, attr: str) -> np.ndarray:
+        """Per-sphere material property ``attr`` ("E", "nu", "rho") from the sphere kinds."""
+        return self._kind_values(attr)
+
+    def contact_table(self, count: int = 1, start: int | None = None):
+        """The time-step rule's view (:class:`granlammps.physics.timestep.ContactTable`) of realizations
+        ``start`` .. ``start+count-1`` (default: this one): every generated contact, and as energy bound
+        the largest kinetic energy one sphere gets from the impact (the energy a pulse carries along one
+        column of a laterally periodic packing; doubled for a point impact, where two struck spheres may
+        converge on one contact)."""
+        from dataclasses import replace
+
+        from granlammps.physics.timestep import ContactTable
+
+        start = self.realization if start is None else start
+        if count != 1 or start != self.realization:
+            tabs = [replace(self, realization=k).contact_table() for k in range(start, start + count)]
+            (i, j, _, _), = tabs[0].pairs
+            return ContactTable(masses=np.concatenate([t.masses for t in tabs]),
+                                pairs=((i, j, np.concatenate([t.pairs[0][2] for t in tabs]),
+                                        np.concatenate([t.pairs[0][3] for t in tabs])),),
+                                energy=np.concatenate([t.energy for t in tabs]))
         pk = self.packing
-        lo, hi = pk.box_lo.copy(), pk.box_hi.copy()
-        pad = 2.0 * pk.radii.max()
-        for k in range(3):
-            if not pk.periodic[k]:
-                lo[k] -= pad
-                hi[k] += pad
-        return Particles.from_per_sphere(
-            positions=pk.positions, radii=pk.radii, densities=self.densities, E=self._kind_values("E"),
-            nu=self._kind_values("nu"), velocities=self.impact.velocities(pk), periodic=pk.periodic,
-            dimension=pk.dimension, axis=pk.axis, box=(lo, hi), layers=pk.layers,
-        )
-
-
-_SECTIONS = {
-    "packing": {"lattice"},
-    "impact": {"kind", "speed_m_per_s", "theta_deg", "index"},
-    "materials": {"big", "intruder"},
-    "randomness": {"eps", "dist"},
-    "time": {"duration_s", "dt_s"},
-}
-
-
-def _table(data: dict, name: str, required: bool = True) -> dict:
-    if required:
-        require(name in data, f"[{name}]", "a table present in the scene file")
-    table = dict(data.get(name, {}))
-    allowed = _SECTIONS[name]
-    if name != "packing":
-        unknown = set(table) - allowed
-        if unknown:
-            raise ScenarioError(f"{name}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
-    return table
-
-
-def packing_scene_from_dict(data: dict) -> PackingScene:
-    """Parse ``{name, seed, [packing], [impact], [materials], [randomness], [time], [observables]}``.
-
-    ``[packing]`` holds ``lattice`` (a name of :data:`granlammps.build.packings.PACKINGS`)
-    and that generator's own keyword arguments (``n_layers``, ``R``, ``nx`` ...).
-    """
-    from granlammps.physics.materials import material
-    from granlammps.build.packings import make_packing
-
-    pk = _table(data, "packing")
-    require("lattice" in pk, "packing.lattice", "given (required field)")
-    lattice = pk.pop("lattice")
-    packing = make_packing(lattice, **pk)
-    imp = _table(data, "impact")
-    require("speed_m_per_s" in imp, "impact.speed_m_per_s", "given (required field)")
-    impact = Impact(kind=imp.get("kind", "planar"), speed=float(imp["speed_m_per_s"]),
-                    theta_deg=float(imp.get("theta_deg", 90.0)), index=int(imp.get("index", 0)))
-    mats = _table(data, "materials", required=False)
-    materials = (material(mats.get("big", "steel")), material(mats.get("intruder", mats.get("big", "steel"))))
-    rnd = _table(data, "randomness", required=False)
-    t = _table(data, "time")
-    require("duration_s" in t, "time.duration_s", "given (required field, > 0 s)")
-    return PackingScene.timed(
-        packing, impact, duration=float(t["duration_s"]), dt=None if "dt_s" not in t else float(t["dt_s"]),
-        observables=Observables.from_dict(data.get("observables", {})), materials=materials,
-        randomness=MassRandomness(float(rnd.get("eps", 0.0)), rnd.get("dist", "uniform")),
-        seed=int(data.get("seed", 12345)), name=str(data.get("name", lattice)),
-    )
+        i, j, _ = pk.contacts()
+        E, nu = self._kind_values("E"), self._kind_values("nu")
+        k = contact.stiffness(E[i], nu[i], pk.radii[i], E[j], nu[j], pk.radii[j])
+        m = self.masses
+        v = self.impact.velocities(pk)
+        energy = max(float(np.max(0.5 * m * np.sum(v * v, axis=1))), 0.5 * float(m.max()) * 1e-12)
+        if self.impact.kind == "point":
+            energy *= 2.0
+        return ContactTable(masses=m[None], pairs=((i, j, k[None], np.zeros((1, len(i)))),), energy=np.array([energy]))

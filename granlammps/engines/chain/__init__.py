@@ -1,0 +1,35 @@
+"""The in-house chain engine: batched RK4 (or velocity Verlet) on 1D Hertz chains.
+
+:func:`run_chain` runs a chain scene, the 1D equivalent of a packing scene, or
+all members of an ensemble as one batch.  Reach it through ``granlammps.run``.
+"""
+from __future__ import annotations
+
+import time
+
+from granlammps.engines.chain.system import chain_span, observers_of, system_of
+from granlammps.errors import require
+from granlammps.observe.observers import check_supported, units, validate_all
+from granlammps.results import Result, provenance
+
+INTEGRATORS = {"rk4": "classical RK4", "verlet": "velocity Verlet"}
+
+
+def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: str = "rk4", kernel: str = "auto",
+              progress=None, **extra) -> Result:
+    """Integrate realizations ``start`` .. ``start+count-1`` of ``scene`` as one batch; ``extra`` goes
+    into the provenance."""
+    from granlammps.engines.chain.solver import SUPPORTED, integrate
+
+    require(integrator in INTEGRATORS, "integrator", f"one of {sorted(INTEGRATORS)}", integrator)
+    system = system_of(scene, count, start)
+    span = chain_span(scene, system)
+    observers = validate_all(observers_of(scene), span)
+    check_supported(observers, "chain", SUPPORTED)
+    t0 = time.perf_counter()
+    arrays = integrate(system, scene.dt, scene.steps, observers, integrator=integrator, kernel=kernel,
+                       progress=progress)
+    wall = time.perf_counter() - t0
+    prov = provenance("chain", scene.dt, scene.steps, wall, seed=scene.seed, integrator=INTEGRATORS[integrator],
+                      batch=system.shape[0], beads=system.shape[1], **extra)
+    return Result(engine="chain", scene=scene.name, arrays=arrays, provenance=prov, units=units(observers))

@@ -1,19 +1,24 @@
-"""Compiled (numba) RK4 kernel for the chain solver: the fast path of :func:`granlammps.engines.chain.solver.rk4`.
+"""Compiled (numba) loops of the chain engine: the fast path of :func:`granlammps.engines.chain.solver.integrate`.
 
-The pure-NumPy code in :mod:`granlammps.engines.chain.solver` is the reference; this module
-does the same arithmetic, operation for operation and in the same order, in
-one compiled loop over chains and steps (no Python per step, no temporaries),
-so that both paths give bit-identical results (tests/test_chain_speed_paths.py).
+The pure-NumPy loops in :mod:`granlammps.engines.chain.reference` are the
+reference; this module does the same arithmetic, operation for operation and
+in the same order, in one compiled loop over chains and steps (no Python per
+step, no temporaries), so that both paths give bit-identical results
+(tests/test_chain_speed_paths.py).
 
 Why it is faster: a NumPy RK4 step is ~40 array operations, each a Python
 call and a pass through memory; for a 1000-bead chain the per-call overhead
 (~1 us) costs as much as the arithmetic.  Here a step is four fused passes
 over one chain that stays in L1/L2 cache, and the contact loop vectorises.
 
-Running peaks (peak force, peak kinetic energy) are updated inside the loop
-from the first RK4 stage (the force at the start of the step), exactly as
-``_Recorder._peaks`` would; everything sampled every ``Observables.every``
-steps is still recorded by ``_Recorder`` between calls.
+Recording inside the loop: at the start of each step (and, on the last
+segment, after the final step) the kernel updates the running peaks (peak
+force, peak kinetic energy, every ``peak_every`` steps) and writes the
+copies of the state that the in-kernel observers ask for at that step —
+velocities of chosen beads, forces of chosen contacts, snapshots of u and v
+— into their output arrays (:class:`~granlammps.engines.chain.recorder.KernelPlan`).
+A sample then costs what copying its numbers costs.  Reductions (energy,
+momentum, virial) stay in NumPy, at their own steps, between kernel calls.
 """
 from __future__ import annotations
 
@@ -37,7 +42,7 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 
 @njit(cache=True, nogil=True)
 def _accel(us, k, d0, has2, k2, d02, load, inv_m, f, f2, acc):
-    """acc = a(us) for one chain; contact forces left in f (and f2).  Mirrors ``_Forces.__call__``."""
+    """acc = a(us) for one chain; contact forces left in f (and f2).  Mirrors ``reference.Forces.__call__``."""
     n = us.shape[0]
     for c in range(n - 1):
         d = us[c] - us[c + 1] + d0[c]
@@ -64,7 +69,7 @@ def _accel(us, k, d0, has2, k2, d02, load, inv_m, f, f2, acc):
 
 @njit(cache=True, nogil=True)
 def _peaks(step, dt, f, has2, f2, v, m, do_force, peak_f, peak_t, do_ke, peak_ke, tot):
-    """Running peaks at ``step`` from the forces f (f2) at the start of the step (mirrors ``_Recorder._peaks``)."""
+    """Running peaks at ``step`` from the forces f (f2) at the start of the step (mirrors ``Recorder.peaks``)."""
     n = v.shape[0]
     if do_force:
         for i in range(n):
@@ -90,13 +95,63 @@ def _peaks(step, dt, f, has2, f2, v, m, do_force, peak_f, peak_t, do_ke, peak_ke
 
 
 @njit(cache=True, nogil=True)
-def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, peak_every,
-              do_force, peak_f, peak_t, do_ke, peak_ke):
-    """Advance every chain of the batch (rows of u, v) by ``n_steps`` RK4 steps, in place.
+def _copy(step, ptr, which, steps, idx, src, out_b):
+    """If ``step`` is the next recording step of copy observer ``which``: out_b[row] = src[idx], advance."""
+    p = ptr[which]
+    if p < steps.shape[0] and steps[p] == step:
+        row = out_b[p]
+        for q in range(idx.shape[0]):
+            row[q] = src[idx[q]]
+        ptr[which] = p + 1
 
-    Step ``first_step`` is assumed already observed by the caller; running
-    peaks are updated at the later steps that are multiples of ``peak_every``.
-    """
+
+@njit(cache=True, nogil=True)
+def _snapshot(step, ptr, steps, ub, vb, u_out_b, v_out_b):
+    """If ``step`` is the next snapshot step: copy u and v of the chain, advance."""
+    p = ptr[2]
+    if p < steps.shape[0] and steps[p] == step:
+        u_out_b[p, :] = ub
+        v_out_b[p, :] = vb
+        ptr[2] = p + 1
+
+
+@njit(cache=True, nogil=True)
+def _record(step, b, ptr, ub, vb, f, has2, f2, m, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke, tot,
+            vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
+    """Everything recorded at ``step`` of chain ``b`` inside the loop (f, f2: forces at the step's state)."""
+    if (do_force or do_ke) and step % peak_every == 0:
+        _peaks(step, dt, f, has2, f2, vb, m, do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
+    _copy(step, ptr, 0, vel_steps, vel_idx, vb, vel_out[b])
+    _copy(step, ptr, 1, cf_steps, cf_idx, f, cf_out[b])
+    _snapshot(step, ptr, snap_steps, ub, vb, u_out[b], v_out[b])
+
+
+@njit(cache=True, nogil=True)
+def _start(first_step, vel_steps, cf_steps, snap_steps):
+    """Per-chain pointers into the three copy schedules: the first recording step >= first_step."""
+    ptr = np.empty(3, np.int64)
+    ptr[0] = np.searchsorted(vel_steps, first_step)
+    ptr[1] = np.searchsorted(cf_steps, first_step)
+    ptr[2] = np.searchsorted(snap_steps, first_step)
+    return ptr
+
+
+@njit(cache=True, nogil=True)
+def _records_at(step, ptr, peak_every, do_peaks, vel_steps, cf_steps, snap_steps):
+    """True if anything is recorded at ``step`` (used to skip a force evaluation that nobody reads)."""
+    if do_peaks and step % peak_every == 0:
+        return True
+    due = ptr[0] < vel_steps.shape[0] and vel_steps[ptr[0]] == step
+    due = due or (ptr[1] < cf_steps.shape[0] and cf_steps[ptr[1]] == step)
+    return due or (ptr[2] < snap_steps.shape[0] and snap_steps[ptr[2]] == step)
+
+
+@njit(cache=True, nogil=True)
+def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last, peak_every,
+              do_force, peak_f, peak_t, do_ke, peak_ke,
+              vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
+    """Advance every chain of the batch (rows of u, v) by ``n_steps`` RK4 steps, in place, recording
+    at steps ``first_step ... first_step + n_steps - 1`` (and at the step after the last one if ``last``)."""
     B, n = u.shape
     h, h2, h6 = dt, 0.5 * dt, dt / 6.0
     # Work arrays: us, vs the current stage's state; sv = v2 + v3 and sa = a2 + a3
@@ -110,15 +165,19 @@ def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_step
     f = np.empty(max(n - 1, 1))
     f2 = np.empty(max(n - 2, 1))
     tot = np.empty(n)
+    stop = n_steps + 1 if last else n_steps
     for b in range(B):
         ub, vb = u[b], v[b]
-        kb, d0b, k2b, d02b, imb = k[b], d0[b], k2[b], d02[b], inv_m[b]
+        kb, d0b, k2b, d02b, imb, mb = k[b], d0[b], k2[b], d02[b], inv_m[b], m[b]
         lb = load[b]
-        for j in range(n_steps):
+        ptr = _start(first_step, vel_steps, cf_steps, snap_steps)
+        for j in range(stop):
             step = first_step + j
             _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, a1)
-            if j > 0 and (do_force or do_ke) and step % peak_every == 0:
-                _peaks(step, dt, f, has2, f2, vb, m[b], do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
+            _record(step, b, ptr, ub, vb, f, has2, f2, mb, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
+                    tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out)
+            if j == n_steps:
+                break
             for i in range(n):  # stage 2 state: u2, v2
                 us[i] = ub[i] + h2 * vb[i]
                 vs[i] = vb[i] + h2 * a1[i]
@@ -141,8 +200,43 @@ def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_step
 
 
 @njit(cache=True, nogil=True)
+def verlet_steps(u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last, peak_every,
+                 do_force, peak_f, peak_t, do_ke, peak_ke,
+                 vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
+    """``n_steps`` velocity-Verlet steps in place (mirrors ``reference.verlet_numpy``); a holds a(u) in and out.
+    Records as :func:`rk4_steps`."""
+    B, n = u.shape
+    h2 = 0.5 * dt
+    f = np.zeros(max(n - 1, 1))
+    f2 = np.zeros(max(n - 2, 1))
+    tot = np.empty(n)
+    scratch = np.empty(n)
+    stop = n_steps + 1 if last else n_steps
+    do_peaks = do_force or do_ke
+    for b in range(B):
+        ub, vb, ab = u[b], v[b], a[b]
+        kb, d0b, k2b, d02b, imb, mb = k[b], d0[b], k2[b], d02[b], inv_m[b], m[b]
+        lb = load[b]
+        ptr = _start(first_step, vel_steps, cf_steps, snap_steps)
+        if _records_at(first_step, ptr, peak_every, do_peaks, vel_steps, cf_steps, snap_steps):
+            _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, scratch)  # forces at the first step's state
+        for j in range(stop):
+            step = first_step + j  # f, f2 hold the forces at u_step
+            _record(step, b, ptr, ub, vb, f, has2, f2, mb, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
+                    tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out)
+            if j == n_steps:
+                break
+            for i in range(n):
+                vb[i] += h2 * ab[i]
+                ub[i] += dt * vb[i]
+            _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, ab)
+            for i in range(n):
+                vb[i] += h2 * ab[i]
+
+
+@njit(cache=True, nogil=True)
 def forces_batch(u, k, d0, has2, k2, d02, load, inv_m, d, f, d2, f2, acc):
-    """``_Forces.__call__`` for the whole batch: overlaps d (d2), forces f (f2) and acc, same arithmetic."""
+    """``reference.Forces.__call__`` for the whole batch: overlaps d (d2), forces f (f2) and acc, same arithmetic."""
     B, n = u.shape
     for b in range(B):
         ub, db, fb = u[b], d[b], f[b]
@@ -157,28 +251,3 @@ def forces_batch(u, k, d0, has2, k2, d02, load, inv_m, d, f, d2, f2, acc):
                 x = x if x > 0.0 else 0.0
                 d2[b, c] = x
         _accel(ub, k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], fb, f2[b], acc[b])
-
-
-@njit(cache=True, nogil=True)
-def verlet_steps(u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, peak_every,
-                 do_force, peak_f, peak_t, do_ke, peak_ke):
-    """``n_steps`` velocity-Verlet steps in place (mirrors ``integrators._verlet_numpy``); a holds a(u) in and out."""
-    B, n = u.shape
-    h2 = 0.5 * dt
-    f = np.zeros(max(n - 1, 1))
-    f2 = np.zeros(max(n - 2, 1))
-    tot = np.empty(n)
-    for b in range(B):
-        ub, vb, ab = u[b], v[b], a[b]
-        kb, d0b, k2b, d02b, imb = k[b], d0[b], k2[b], d02[b], inv_m[b]
-        lb = load[b]
-        for j in range(n_steps):
-            step = first_step + j
-            if j > 0 and (do_force or do_ke) and step % peak_every == 0:  # f, f2 hold the forces at u_step
-                _peaks(step, dt, f, has2, f2, vb, m[b], do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
-            for i in range(n):
-                vb[i] += h2 * ab[i]
-                ub[i] += dt * vb[i]
-            _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, ab)
-            for i in range(n):
-                vb[i] += h2 * ab[i]

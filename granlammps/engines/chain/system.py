@@ -6,11 +6,15 @@ c+1) is delta_c = u_c - u_{c+1} + delta0_c (precompression > 0, gap < 0).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from granlammps.errors import require
+from granlammps.errors import ScenarioError, require
+from granlammps.observe.observers import ContactForce, LayerContactForce, LayerVelocity, ParticleVelocity, Span
+from granlammps.scene.chain import ChainScene
+from granlammps.scene.packing import PackingScene
 
 
 @dataclass
@@ -50,3 +54,61 @@ class ChainSystem:
     @property
     def shape(self) -> tuple[int, int]:
         return self.masses.shape
+
+
+@functools.singledispatch
+def system_of(scene, count: int = 1, start: int | None = None) -> ChainSystem:
+    """The chain engine's arrays for ``scene`` (realizations ``start`` .. ``start+count-1``)."""
+    raise ScenarioError(f"scene: the chain engine cannot run a {type(scene).__name__}")
+
+
+@system_of.register
+def _(scene: ChainScene, count: int = 1, start: int | None = None) -> ChainSystem:
+    """A chain scene's beads: one batch row per realization; precompression held by an end load."""
+    b = scene.beads(count, start)
+    k = scene.stiffness_of(b)
+    delta0 = np.broadcast_to(scene.precompression - scene.gaps, k.shape)
+    v0 = np.zeros_like(b["masses"])
+    v0[:, 0] = scene.impact_velocity
+    return ChainSystem(masses=b["masses"], k=k, delta0=delta0, v0=v0, end_load=k[:, 0] * scene.precompression**1.5)
+
+
+@system_of.register
+def _(scene: PackingScene, count: int = 1, start: int | None = None) -> ChainSystem:
+    """The 1D equivalent chain of a laterally periodic packing under normal planar impact
+    (granlammps.build.equivalents): layer l is bead l."""
+    from granlammps.build.equivalents import equivalent_chain
+
+    require(scene.impact.kind == "planar" and scene.impact.theta_deg == 90.0, "impact",
+            "a normal planar impact (theta_deg = 90) for the 1D equivalent chain; use --engine lammps",
+            scene.impact.kind)
+    require(scene.randomness.eps == 0.0, "randomness.eps", "0 for the 1D equivalent chain (layers move alike only "
+            "when ordered); use --engine lammps", scene.randomness.eps)
+    require(count == 1, "ensemble", "a single realization for the 1D equivalent chain (it is not random)", count)
+    eq = equivalent_chain(scene)
+    k2 = None if eq.k_nonlocal is None else eq.k_nonlocal[None]
+    return ChainSystem(masses=eq.masses[None], k=eq.k_local[None], delta0=0.0, v0=eq.v0[None], k2=k2)
+
+
+@functools.singledispatch
+def observers_of(scene) -> tuple:
+    """The observers the chain engine records for ``scene`` (a packing's layers become beads)."""
+    return tuple(scene.observers)
+
+
+@observers_of.register
+def _(scene: PackingScene) -> tuple:
+    out = []
+    for o in scene.observers:
+        if isinstance(o, LayerVelocity):
+            o = ParticleVelocity(o.trigger, particles=o.layers)
+        elif isinstance(o, LayerContactForce):
+            o = ContactForce(o.trigger, contacts=o.layers)
+        out.append(o)
+    return tuple(out)
+
+
+def chain_span(scene, system: ChainSystem) -> Span:
+    """The span of the chain the engine integrates (N beads = layers of a packing)."""
+    N = system.shape[1]
+    return Span(n_particles=N, n_layers=N, chain=True, n_steps=scene.steps, dt=scene.dt)

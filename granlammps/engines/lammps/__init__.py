@@ -1,0 +1,18 @@
+"""The LAMMPS engine: a scene's data file and deck run through the LAMMPS Python module on MPI.
+
+Reach it through ``granlammps.run(scene, "lammps", comm=...)``; every rank of
+``comm`` must call.
+"""
+from __future__ import annotations
+
+from granlammps.observe.observers import check_supported
+
+
+def run_lammps_scene(scene, workdir=None, comm=None, progress=None):
+    """Run one scene (a chain or a packing, one realization) in LAMMPS; returns its Result."""
+    from granlammps.engines.lammps.particles import particles_of
+    from granlammps.engines.lammps.runner import SUPPORTED, run_lammps
+
+    check_supported(scene.observers, "lammps", SUPPORTED)
+    return run_lammps(particles_of(scene), scene.observers, scene.dt, scene.steps, scene.name, workdir=workdir,
+                      comm=comm, progress=progress, seed=scene.seed)

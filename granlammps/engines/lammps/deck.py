@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from granlammps import __version__
-from granlammps.observe.observables import Observables
+from granlammps.observe import observers as O
 from granlammps.engines.lammps.particles import Particles
 
 #: Names LAMMPS objects get in every deck (computes, dumps).
@@ -69,16 +69,24 @@ def pair_coeff_lines(p: Particles) -> str:
     )
 
 
-def observable_lines(obs: Observables, every: int) -> str:
-    """Computes and dumps for exactly the requested observables."""
+#: observers whose arrays need the per-contact forces of ``compute pair/local``
+CONTACT_KINDS = frozenset({"contact_force", "layer_contact_force", "peak_force", "energy"})
+
+
+def observable_lines(observers) -> str:
+    """Computes and dumps for exactly the requested observers (a Snapshot every k steps is a dump)."""
     lines = []
-    if obs.needs_contacts:
+    kinds = {o.kind for o in observers}
+    if kinds & CONTACT_KINDS:
         lines.append(f"compute         {CONTACTS} all pair/local dist force fx fy fz cutoff radius")
         lines.append(f"compute         {CONTACT_IDS} all property/local patom1 patom2 cutoff radius")
-    if obs.energy:
+    if "energy" in kinds:
         lines.append(f"compute         {KE} all ke")
-    if obs.histories:
+    snap = O.find(observers, O.Snapshot)
+    if snap is not None:
         lines.append(f"compute         {DISPLACEMENT} all displace/atom")
+    if snap is not None and isinstance(snap.trigger, O.Every):
+        every = snap.trigger.k
         lines.append(
             f"dump            {DUMP} all custom {every} {DUMP_FILE} id type x y z vx vy vz "
             f"c_{DISPLACEMENT}[1] c_{DISPLACEMENT}[2] c_{DISPLACEMENT}[3]"
@@ -95,15 +103,15 @@ def boundary(p: Particles) -> str:
     return " ".join(flags)
 
 
-def render_deck(p: Particles, obs: Observables, dt: float, steps: int, name: str, title: str) -> Deck:
-    """Fill ``templates/granular.lmp.in`` for these particles and observables."""
+def render_deck(p: Particles, observers, dt: float, steps: int, name: str, title: str) -> Deck:
+    """Fill ``templates/granular.lmp.in`` for these particles and observers."""
     template = resources.files("granlammps.templates").joinpath("granular.lmp.in").read_text()
     data_name, deck_name = f"{name}.data", f"in.{name}.lmp"
     fields = dict(
         version=__version__, title=title, deck_name=deck_name, dimension=p.dimension, boundary=boundary(p),
         data_name=data_name, pair_coeffs=pair_coeff_lines(p), skin=f"{0.2 * p.radii.min():.17g}",
         dt=f"{dt:.17g}", enforce2d="fix             planar all enforce2d" if p.dimension == 2 else "",
-        observables=observable_lines(obs, obs.every), thermo_every=max(1, steps), steps="{steps}",
+        observables=observable_lines(observers), thermo_every=max(1, steps), steps="{steps}",
     )
     text = template.format(**fields)
     head, sep, _ = text.rpartition("run             {steps}")

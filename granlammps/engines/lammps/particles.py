@@ -1,4 +1,4 @@
-"""Spheres ready for a particle engine: the common form of every scene.
+"""Spheres for LAMMPS, and the adapters that build them from scenes (:func:`particles_of`).
 
 Per sphere: position [m], radius [m], density [kg/m^3] (mass = 4/3 pi R^3 rho,
 also in 2D), velocity [m/s] and a type index; per type: E [Pa] and nu (LAMMPS
@@ -6,11 +6,14 @@ holds E and nu per type only).  Knows nothing of LAMMPS syntax.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from granlammps.errors import require
+from granlammps.errors import ScenarioError, require
+from granlammps.scene.chain import ChainScene
+from granlammps.scene.packing import PackingScene
 
 #: LAMMPS stores a pair-coefficient table of size ntypes^2; beyond this many
 #: distinct materials a per-sphere property belongs in the chain engine.
@@ -85,3 +88,44 @@ class Particles:
     def masses(self) -> np.ndarray:
         """Sphere masses [kg] (4/3 pi R^3 rho, in 2D too)."""
         return 4.0 / 3.0 * np.pi * self.radii**3 * self.densities
+
+
+@functools.singledispatch
+def particles_of(scene) -> Particles:
+    """The spheres of ``scene`` for LAMMPS."""
+    raise ScenarioError(f"scene: the LAMMPS engine cannot run a {type(scene).__name__}")
+
+
+@particles_of.register
+def _(scene: ChainScene) -> Particles:
+    """A chain along x: this realization's beads, one type per distinct (E, nu) pair; layer = bead."""
+    require(scene.precompression == 0, "chain.precompression_m", "0 for the LAMMPS engine (use --engine chain)",
+            scene.precompression)
+    b = {k: v[0] for k, v in scene.beads().items()}
+    n = scene.n
+    steps = b["radii"][:-1] + b["radii"][1:] + scene.gaps
+    pos = np.zeros((n, 3))
+    pos[:, 0] = b["radii"][0] + np.concatenate([[0.0], np.cumsum(steps)])
+    vel = np.zeros((n, 3))
+    vel[0, 0] = scene.impact_velocity
+    densities = b["masses"] / (4.0 / 3.0 * np.pi * b["radii"] ** 3)
+    return Particles.from_per_sphere(positions=pos, radii=b["radii"], densities=densities, E=b["E"], nu=b["nu"],
+                                     velocities=vel, periodic=(False, False, False), dimension=3, axis=0,
+                                     layers=np.arange(n))
+
+
+@particles_of.register
+def _(scene: PackingScene) -> Particles:
+    """The packing's spheres, box padded by one diameter in free directions."""
+    pk = scene.packing
+    lo, hi = pk.box_lo.copy(), pk.box_hi.copy()
+    pad = 2.0 * pk.radii.max()
+    for k in range(3):
+        if not pk.periodic[k]:
+            lo[k] -= pad
+            hi[k] += pad
+    return Particles.from_per_sphere(
+        positions=pk.positions, radii=pk.radii, densities=scene.densities, E=scene.kind_values("E"),
+        nu=scene.kind_values("nu"), velocities=scene.impact.velocities(pk), periodic=pk.periodic,
+        dimension=pk.dimension, axis=pk.axis, box=(lo, hi), layers=pk.layers,
+    )

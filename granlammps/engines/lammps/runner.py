@@ -20,8 +20,9 @@ import numpy as np
 
 from granlammps import __version__
 from granlammps.errors import LammpsUnavailableError
-from granlammps.engines.lammps.deck import CONTACT_IDS, CONTACTS, DUMP_FILE, KE, render_deck, write_inputs
-from granlammps.observe.observables import Observables
+from granlammps.engines.lammps.deck import (CONTACT_IDS, CONTACT_KINDS, CONTACTS, DISPLACEMENT, DUMP_FILE, KE,
+                                            render_deck, write_inputs)
+from granlammps.observe import observers as O
 from granlammps.engines.lammps.particles import Particles
 from granlammps.observe.peaks import RunningPeak
 from granlammps.results import Result, provenance
@@ -45,19 +46,27 @@ def load_lammps():
     return MPI, lammps
 
 
-def event_steps(steps: int, obs: Observables) -> np.ndarray:
+#: observers the LAMMPS engine implements
+SUPPORTED = frozenset({"velocity", "contact_force", "energy", "momentum", "snapshot", "peak_force", "peak_ke",
+                       "layer_velocity", "layer_contact_force"})
+#: observers read from Python between chunks (a Snapshot every k steps is a dump LAMMPS writes itself;
+#: at chosen times or at the end it is read from Python)
+_READ = SUPPORTED - {"snapshot"}
+_NEEDS_V = frozenset({"velocity", "layer_velocity", "peak_ke", "momentum", "snapshot"})
+
+
+def _read_from_python(o) -> bool:
+    return o.kind in _READ or (o.kind == "snapshot" and not isinstance(o.trigger, O.Every))
+
+
+def event_steps(steps: int, observers, dt: float = 1.0) -> np.ndarray:
     """Steps at which the runner must stop LAMMPS to observe (always 0 and ``steps``).
 
-    Only observables read from Python stop the run: histories come from a dump
+    Only observers read from Python stop the run: a Snapshot comes from a dump
     that LAMMPS writes itself, and a scene with nothing to read runs in one go.
     """
     pts = [np.array([0, steps])]
-    sampled = obs.velocity_beads or obs.layer_velocities or obs.contact_forces or obs.layer_contacts \
-        or obs.energy or obs.momentum
-    if sampled:
-        pts.append(np.arange(0, steps + 1, obs.every))
-    if obs.peak_force or obs.peak_ke:
-        pts.append(np.arange(0, steps + 1, obs.peak_every))
+    pts += [o.trigger.steps(steps, dt) for o in observers if _read_from_python(o)]
     return np.unique(np.concatenate(pts))
 
 
@@ -71,47 +80,61 @@ class Contacts(NamedTuple):
 
 
 class _Observer:
-    """Reads observables out of a running LAMMPS instance (collective on all ranks)."""
+    """Reads the observers' quantities out of a running LAMMPS instance (collective on all ranks)."""
 
-    def __init__(self, lmp, comm, p: Particles, obs: Observables, dt: float, steps: int):
-        self.lmp, self.comm, self.p, self.obs, self.dt = lmp, comm, p, obs, dt
-        n = p.n
+    def __init__(self, lmp, comm, p: Particles, observers, dt: float, steps: int):
+        self.lmp, self.comm, self.p, self.dt = lmp, comm, p, dt
         self.masses = p.masses
-        n_samples = steps // obs.every + 1
-        self.i = 0
-        self.out: dict[str, np.ndarray] = {"time": np.arange(n_samples) * obs.every * dt}
-        if obs.velocity_beads:
-            self.out["velocity_beads"] = np.asarray(obs.velocity_beads)
-            self.out["velocity"] = np.zeros((1, n_samples, len(obs.velocity_beads)))
-        if obs.contact_forces:
-            self.out["contact_index"] = np.asarray(obs.contact_forces)
-            self.out["contact_force"] = np.zeros((1, n_samples, len(obs.contact_forces)))
-        if obs.energy:
-            self.out["ke"] = np.zeros((1, n_samples))
-            self.out["pe"] = np.zeros((1, n_samples))
-        if obs.peak_force:
-            # the running maximum of the samples; with peak_refine, each sampled local
+        self.obs = {o.kind: o for o in observers if _read_from_python(o)}
+        self.mask = {}
+        for kind, o in self.obs.items():
+            m = np.zeros(steps + 1, bool)
+            m[o.trigger.steps(steps, dt)] = True
+            self.mask[kind] = m
+        self.slot = dict.fromkeys(self.obs, 0)
+        span = O.Span(p.n, 0 if p.layers is None else int(p.layers.max()) + 1, False, steps, dt)
+        self.out: dict[str, np.ndarray] = dict(O.time_axes(observers, span))
+        count = {kind: int(self.mask[kind].sum()) for kind in self.obs}
+        n = p.n
+        if "velocity" in self.obs:
+            ids = self.obs["velocity"].particles
+            self.out["velocity_beads"] = np.asarray(ids)
+            self.out["velocity"] = np.zeros((1, count["velocity"], len(ids)))
+        if "contact_force" in self.obs:
+            ids = self.obs["contact_force"].contacts
+            self.out["contact_index"] = np.asarray(ids)
+            self.out["contact_force"] = np.zeros((1, count["contact_force"], len(ids)))
+        if "energy" in self.obs:
+            self.out["ke"] = np.zeros((1, count["energy"]))
+            self.out["pe"] = np.zeros((1, count["energy"]))
+        if "peak_force" in self.obs:
+            # the running maximum of the samples; with refine, each sampled local
             # maximum refined by a parabola through three samples (granlammps.observe.peaks)
-            self.peak = RunningPeak(n, refine=obs.peak_refine)
-        if obs.peak_ke:
+            self.peak = RunningPeak(n, refine=self.obs["peak_force"].refine)
+        if "peak_ke" in self.obs:
             self.out["peak_ke"] = np.zeros((1, n))
-        if obs.layer_velocities or obs.layer_contacts:
-            self._layer_setup(n_samples)
-        if obs.momentum:
-            self.out["momentum"] = np.zeros((1, n_samples, 3))
+        if "layer_velocity" in self.obs or "layer_contact_force" in self.obs:
+            self._layer_setup(count)
+        if "momentum" in self.obs:
+            self.out["momentum"] = np.zeros((1, count["momentum"], 3))
+        if "snapshot" in self.obs:
+            self.out["u_history"] = np.zeros((1, count["snapshot"], n))
+            self.out["v_history"] = np.zeros((1, count["snapshot"], n))
 
-    def _layer_setup(self, n_samples: int) -> None:
+    def _layer_setup(self, count: dict) -> None:
         """Sphere counts per layer, output arrays, and the slot of each recorded layer pair."""
-        p, obs = self.p, self.obs
+        p = self.p
         self.layer_count = np.bincount(p.layers)
-        if obs.layer_velocities:
-            self.out["layer_velocity_layers"] = np.asarray(obs.layer_velocities)
-            self.out["layer_velocity"] = np.zeros((1, n_samples, len(obs.layer_velocities), 3))
-        if obs.layer_contacts:
-            self.out["layer_contact_layers"] = np.asarray(obs.layer_contacts)
-            self.out["layer_contact_force"] = np.zeros((1, n_samples, len(obs.layer_contacts), 2))
+        if "layer_velocity" in self.obs:
+            layers = self.obs["layer_velocity"].layers
+            self.out["layer_velocity_layers"] = np.asarray(layers)
+            self.out["layer_velocity"] = np.zeros((1, count["layer_velocity"], len(layers), 3))
+        if "layer_contact_force" in self.obs:
+            layers = self.obs["layer_contact_force"].layers
+            self.out["layer_contact_layers"] = np.asarray(layers)
+            self.out["layer_contact_force"] = np.zeros((1, count["layer_contact_force"], len(layers), 2))
             slot = np.full(p.layers.max() + 1, -1)
-            slot[list(obs.layer_contacts)] = np.arange(len(obs.layer_contacts))
+            slot[list(layers)] = np.arange(len(layers))
             self.contact_slot = slot
 
     # -- raw reads ------------------------------------------------------
@@ -134,73 +157,83 @@ class _Observer:
 
     # -- observation ----------------------------------------------------
     def observe(self, step: int) -> None:
-        obs = self.obs
-        sample = step % obs.every == 0
-        peaks = (obs.peak_force or obs.peak_ke) and step % obs.peak_every == 0
-        if not (sample or peaks):
+        """Record every observer whose trigger fires at ``step``."""
+        firing = [k for k in self.obs if self.mask[k][step]]
+        if not firing:
             return
-        needs_v = obs.velocity_beads or obs.layer_velocities or obs.peak_ke or obs.momentum
-        v = self.velocities() if needs_v else None
-        c = self.contacts() if obs.needs_contacts else None
-        if peaks and obs.peak_force:
-            self._peak_force(step, c.pairs, c.fxyz)
-        if peaks and obs.peak_ke:
-            ke = 0.5 * self.masses * np.sum(v * v, axis=1)
-            np.maximum(self.out["peak_ke"][0], ke, out=self.out["peak_ke"][0])
-        if sample:
-            self._sample(v, c)
+        v = self.velocities() if _NEEDS_V.intersection(firing) else None
+        c = self.contacts() if CONTACT_KINDS.intersection(firing) else None
+        for kind in firing:
+            i = self.slot[kind]
+            self.slot[kind] += 1
+            getattr(self, f"_{kind}")(i, step, v, c)
 
-    def _sample(self, v, c: Contacts | None) -> None:
-        pairs, dist, fmag = (c.pairs, c.dist, c.force) if c is not None else (None, None, None)
-        obs, out, i = self.obs, self.out, self.i
-        self.i += 1
-        axis = self.p.axis
-        if obs.velocity_beads:
-            out["velocity"][0, i] = v[list(obs.velocity_beads), axis]
-        if obs.contact_forces:
-            per_contact = np.zeros(self.p.n - 1)
-            lo = pairs.min(axis=1)
-            chain = np.abs(pairs[:, 0] - pairs[:, 1]) == 1
-            np.add.at(per_contact, lo[chain], fmag[chain])
-            out["contact_force"][0, i] = self._sum_ranks(per_contact)[list(obs.contact_forces)]
-        if obs.energy:
-            from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
+    def _velocity(self, i, step, v, c) -> None:
+        self.out["velocity"][0, i] = v[list(self.obs["velocity"].particles), self.p.axis]
 
-            out["ke"][0, i] = self.lmp.numpy.extract_compute(KE, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
-            overlap = self.p.radii[pairs[:, 0]] + self.p.radii[pairs[:, 1]] - dist
-            out["pe"][0, i] = self.comm.allreduce(float(0.4 * np.sum(fmag * np.maximum(overlap, 0.0))))
-        if obs.layer_velocities or obs.layer_contacts:
-            self._layer_sample(i, v, pairs, fmag)
-        if obs.momentum:
-            out["momentum"][0, i] = self.masses @ v
+    def _contact_force(self, i, step, v, c) -> None:
+        per_contact = np.zeros(self.p.n - 1)
+        lo = c.pairs.min(axis=1)
+        chain = np.abs(c.pairs[:, 0] - c.pairs[:, 1]) == 1
+        np.add.at(per_contact, lo[chain], c.force[chain])
+        self.out["contact_force"][0, i] = self._sum_ranks(per_contact)[list(self.obs["contact_force"].contacts)]
 
-    def _layer_sample(self, i: int, v, pairs, fmag) -> None:
-        """Mean velocity of chosen layers; contact force per upper-layer sphere, by class I/II."""
-        p, obs, out = self.p, self.obs, self.out
-        if obs.layer_velocities:
-            sums = np.stack([np.bincount(p.layers, v[:, d], len(self.layer_count)) for d in range(3)], axis=1)
-            out["layer_velocity"][0, i] = (sums / self.layer_count[:, None])[list(obs.layer_velocities)]
-        if obs.layer_contacts:
-            la, lb = p.layers[pairs[:, 0]], p.layers[pairs[:, 1]]
-            upper = np.where(la <= lb, pairs[:, 0], pairs[:, 1])
-            lower = np.where(la <= lb, pairs[:, 1], pairs[:, 0])
-            lu = p.layers[upper]
-            keep = (p.layers[lower] - lu == 1) & (self.contact_slot[lu] >= 0)
-            d = p.minimum_image(p.positions[lower[keep]] - p.positions[upper[keep]])
-            cls = (d[:, 0] > 1e-9 * p.radii.min()).astype(int)
-            slot = self.contact_slot[lu[keep]]
-            sums = np.zeros((len(obs.layer_contacts), 2))
-            np.add.at(sums, (slot, cls), fmag[keep])
-            sums = self._sum_ranks(sums)
-            out["layer_contact_force"][0, i] = sums / self.layer_count[list(obs.layer_contacts)][:, None]
+    def _energy(self, i, step, v, c) -> None:
+        from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
 
-    def _peak_force(self, step: int, pairs, fxyz) -> None:
+        self.out["ke"][0, i] = self.lmp.numpy.extract_compute(KE, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
+        overlap = self.p.radii[c.pairs[:, 0]] + self.p.radii[c.pairs[:, 1]] - c.dist
+        self.out["pe"][0, i] = self.comm.allreduce(float(0.4 * np.sum(c.force * np.maximum(overlap, 0.0))))
+
+    def _snapshot(self, i, step, v, c) -> None:
+        """Displacement (``compute displace/atom``, unwrapped) and velocity along the axis, every atom."""
+        from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
+
+        nlocal = self.lmp.extract_global("nlocal")
+        disp = np.array(self.lmp.numpy.extract_compute(DISPLACEMENT, LMP_STYLE_ATOM, LMP_TYPE_ARRAY)[:nlocal, self.p.axis])
+        ids = np.array(self.lmp.numpy.extract_atom("id")[:nlocal], np.int64)
+        u = np.zeros(self.p.n)
+        u[ids - 1] = disp
+        self.out["u_history"][0, i] = self._sum_ranks(u)
+        self.out["v_history"][0, i] = v[:, self.p.axis]
+
+    def _momentum(self, i, step, v, c) -> None:
+        self.out["momentum"][0, i] = self.masses @ v
+
+    def _peak_ke(self, i, step, v, c) -> None:
+        ke = 0.5 * self.masses * np.sum(v * v, axis=1)
+        np.maximum(self.out["peak_ke"][0], ke, out=self.out["peak_ke"][0])
+
+    def _layer_velocity(self, i, step, v, c) -> None:
+        """Mean velocity vector of chosen layers."""
+        p = self.p
+        sums = np.stack([np.bincount(p.layers, v[:, d], len(self.layer_count)) for d in range(3)], axis=1)
+        self.out["layer_velocity"][0, i] = (sums / self.layer_count[:, None])[list(self.obs["layer_velocity"].layers)]
+
+    def _layer_contact_force(self, i, step, v, c) -> None:
+        """Contact force per upper-layer sphere between chosen layer pairs, by class I/II."""
+        p, pairs, fmag = self.p, c.pairs, c.force
+        layers = self.obs["layer_contact_force"].layers
+        la, lb = p.layers[pairs[:, 0]], p.layers[pairs[:, 1]]
+        upper = np.where(la <= lb, pairs[:, 0], pairs[:, 1])
+        lower = np.where(la <= lb, pairs[:, 1], pairs[:, 0])
+        lu = p.layers[upper]
+        keep = (p.layers[lower] - lu == 1) & (self.contact_slot[lu] >= 0)
+        d = p.minimum_image(p.positions[lower[keep]] - p.positions[upper[keep]])
+        cls = (d[:, 0] > 1e-9 * p.radii.min()).astype(int)
+        slot = self.contact_slot[lu[keep]]
+        sums = np.zeros((len(layers), 2))
+        np.add.at(sums, (slot, cls), fmag[keep])
+        sums = self._sum_ranks(sums)
+        self.out["layer_contact_force"][0, i] = sums / self.layer_count[list(layers)][:, None]
+
+    def _peak_force(self, i, step, v, c) -> None:
         """Running peak of the total compressive force (3.3) = |(sum_j |F_x|, sum_j |F_y|, sum_j |F_z|)|."""
         n = self.p.n
-        absf = np.abs(fxyz)
+        absf = np.abs(c.fxyz)
         sums = np.empty((3, n))
         for d in range(3):
-            sums[d] = np.bincount(pairs[:, 0], absf[:, d], n) + np.bincount(pairs[:, 1], absf[:, d], n)
+            sums[d] = np.bincount(c.pairs[:, 0], absf[:, d], n) + np.bincount(c.pairs[:, 1], absf[:, d], n)
         self.peak.update(np.sqrt(np.sum(self._sum_ranks(sums) ** 2, axis=0)), step * self.dt)
 
     def _sum_ranks(self, arr: np.ndarray) -> np.ndarray:
@@ -213,14 +246,14 @@ class _Observer:
         return arr
 
     def arrays(self) -> dict:
-        """The observables collected so far."""
-        if self.obs.peak_force:
+        """The observers' arrays collected so far."""
+        if "peak_force" in self.obs:
             self.out["peak_force"] = self.peak.value[None].copy()
             self.out["peak_force_time"] = self.peak.time[None].copy()
         return self.out
 
 
-def run_lammps(p: Particles, obs: Observables, dt: float, steps: int, name: str, workdir=None, comm=None,
+def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdir=None, comm=None,
                progress=None, seed=None, title: str | None = None) -> Result:
     """Run particles ``p`` for ``steps`` steps of ``dt`` [s] in LAMMPS; return the observables.
 
@@ -230,7 +263,7 @@ def run_lammps(p: Particles, obs: Observables, dt: float, steps: int, name: str,
     MPI, lammps_mod = load_lammps()
     comm = MPI.COMM_WORLD if comm is None else comm
     title = title or name
-    deck = render_deck(p, obs, dt, steps, name, title)
+    deck = render_deck(p, observers, dt, steps, name, title)
     with _workdir(workdir, comm) as wd:
         if comm.rank == 0:
             write_inputs(p, deck, wd, title)
@@ -241,23 +274,24 @@ def run_lammps(p: Particles, obs: Observables, dt: float, steps: int, name: str,
             try:
                 lmp.commands_string(deck.setup)
                 version = lmp.version()
-                out = _drive(lmp, comm, p, obs, dt, steps, progress)
+                out = _drive(lmp, comm, p, observers, dt, steps, progress)
             finally:
                 lmp.close()
         wall = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX)
-        if obs.histories:
+        snap = O.find(observers, O.Snapshot)
+        if snap is not None and isinstance(snap.trigger, O.Every):
             from granlammps.engines.lammps.dumps import read_histories
 
             out.update(read_histories(wd / DUMP_FILE, p, dt))
     prov = provenance("lammps", dt, steps, wall, ranks=comm.size, seed=seed, lammps_version=version,
                       integrator="velocity Verlet (fix nve)", deck=deck.deck_name)
-    return Result(engine="lammps", scene=name, arrays=out, provenance=prov)
+    return Result(engine="lammps", scene=name, arrays=out, provenance=prov, units=O.units(observers))
 
 
-def _drive(lmp, comm, p, obs, dt, steps, progress) -> dict:
-    """Run in chunks between observation steps; return the observable arrays."""
-    observer = _Observer(lmp, comm, p, obs, dt, steps)
-    events = event_steps(steps, obs)
+def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:
+    """Run in chunks between observation steps; return the observers' arrays."""
+    observer = _Observer(lmp, comm, p, observers, dt, steps)
+    events = event_steps(steps, observers, dt)
     lmp.command("run 0 post no")
     observer.observe(0)
     bar = _progress(steps, progress, comm)

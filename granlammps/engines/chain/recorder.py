@@ -1,0 +1,137 @@
+"""The chain engine's output arrays and what fills them at each observer's recording steps.
+
+One :class:`Recorder` per run allocates the arrays of the observers
+(:mod:`granlammps.observe.observers`: names, shapes (B, T, ...) and units are
+theirs) and writes them at each observer's own trigger steps.  The NumPy
+reference loop calls :meth:`Recorder.observe` at every step; the compiled
+loop writes the copies (velocities, contact forces, snapshots) and the
+running peaks itself (:meth:`Recorder.kernel_args`) and leaves only the
+reductions (energy, momentum, virial: NumPy sums, kept in NumPy so that
+both paths round alike) to :meth:`Recorder.reduce`, at their steps.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from granlammps.engines.chain.system import ChainSystem
+from granlammps.observe.observers import (ContactForce, Energy, Momentum, ParticleVelocity, PeakForce, PeakKE,
+                                          Snapshot, Span, Virial, find, peak_every, time_axes)
+
+#: observers whose samples are sums over beads (NumPy's pairwise summation; recorded between kernel calls)
+REDUCTIONS = ("energy", "momentum", "virial")
+
+
+def span_of(system: ChainSystem, dt: float, steps: int) -> Span:
+    """What the chain's observers are checked against (layer l is bead l)."""
+    N = system.shape[1]
+    return Span(n_particles=N, n_layers=N, chain=True, n_steps=steps, dt=dt)
+
+
+class Recorder:
+    """Arrays of the requested observers of one run, filled at their recording steps."""
+
+    def __init__(self, system: ChainSystem, dt: float, steps: int, observers: tuple):
+        self.s, self.dt = system, dt
+        span = span_of(system, dt, steps)
+        B, N = system.shape
+        self.sched = {o.kind: o.steps(span) for o in observers if o.history}
+        self.next = dict.fromkeys(self.sched, 0)
+        self.peak_every = peak_every(observers)
+        self.out: dict[str, np.ndarray] = {}
+        T = {kind: len(st) for kind, st in self.sched.items()}
+        if (o := find(observers, ParticleVelocity)) is not None:
+            self.vb = np.asarray(o.particles, dtype=np.int64)
+            self.out["velocity_beads"] = self.vb
+            self.out["velocity"] = np.zeros((B, T[o.kind], len(self.vb)))
+        if (o := find(observers, ContactForce)) is not None:
+            self.cf = np.asarray(o.contacts, dtype=np.int64)
+            self.out["contact_index"] = self.cf
+            self.out["contact_force"] = np.zeros((B, T[o.kind], len(self.cf)))
+        if "energy" in T:
+            self.out["ke"] = np.zeros((B, T["energy"]))
+            self.out["pe"] = np.zeros((B, T["energy"]))
+        if "snapshot" in T:
+            self.out["u_history"] = np.zeros((B, T["snapshot"], N))
+            self.out["v_history"] = np.zeros((B, T["snapshot"], N))
+        if "virial" in T:
+            self.out["virial"] = np.zeros((B, T["virial"]))
+        if "momentum" in T:
+            self.out["momentum"] = np.zeros((B, T["momentum"]))
+        self.do_force = find(observers, PeakForce) is not None
+        self.do_ke = find(observers, PeakKE) is not None
+        if self.do_force:
+            self.out["peak_force"] = np.zeros((B, N))
+            self.out["peak_force_time"] = np.zeros((B, N))
+        if self.do_ke:
+            self.out["peak_ke"] = np.zeros((B, N))
+        self.out.update(time_axes(observers, span))
+
+    def _due(self, kind: str, step: int) -> int | None:
+        """Row of ``kind``'s arrays to write at ``step``, or None (advances the observer's counter)."""
+        sched = self.sched.get(kind)
+        i = self.next.get(kind, 0)
+        if sched is None or i >= len(sched) or sched[i] != step:
+            return None
+        self.next[kind] = i + 1
+        return i
+
+    def observe(self, step: int, u, v, forces) -> None:
+        """Everything due at ``step``; ``forces`` has just been evaluated at ``u``."""
+        if (self.do_force or self.do_ke) and step % self.peak_every == 0:
+            self.peaks(step, v, forces)
+        out = self.out
+        if (i := self._due("velocity", step)) is not None:
+            out["velocity"][:, i] = v[:, self.vb]
+        if (i := self._due("contact_force", step)) is not None:
+            out["contact_force"][:, i] = forces.f[:, self.cf]
+        if (i := self._due("snapshot", step)) is not None:
+            out["u_history"][:, i] = u
+            out["v_history"][:, i] = v
+        self.reduce(step, u, v, forces)
+
+    def reduce(self, step: int, u, v, forces) -> None:
+        """The reductions due at ``step`` (energy [J], momentum [kg m/s], virial [J s])."""
+        out, m = self.out, self.s.masses
+        if (i := self._due("energy", step)) is not None:
+            out["ke"][:, i] = 0.5 * np.sum(m * v * v, axis=1)
+            out["pe"][:, i] = forces.potential(u)
+        if (i := self._due("virial", step)) is not None:
+            out["virial"][:, i] = np.sum(m * v * u, axis=1)
+        if (i := self._due("momentum", step)) is not None:
+            out["momentum"][:, i] = np.sum(m * v, axis=1)
+
+    def peaks(self, step: int, v, forces) -> None:
+        """Running peaks of the total compressive force [N] (and its time [s]) and of the kinetic energy [J]."""
+        out = self.out
+        if self.do_force:
+            tot = forces.total_compressive()
+            new = tot > out["peak_force"]
+            out["peak_force"][new] = tot[new]
+            out["peak_force_time"][new] = step * self.dt
+        if self.do_ke:
+            np.maximum(out["peak_ke"], 0.5 * self.s.masses * v * v, out=out["peak_ke"])
+
+    def reduction_steps(self) -> np.ndarray:
+        """Sorted steps at which some reduction records (the compiled loop returns to Python there)."""
+        parts = [self.sched[k] for k in REDUCTIONS if k in self.sched]
+        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+
+    def kernel_args(self) -> tuple:
+        """The recording arguments of the compiled loops (dummies for what is not requested):
+        peak_every, do_force, peak_f, peak_t, do_ke, peak_ke, then (steps, index, out) of the
+        velocity and contact-force histories and (steps, u_out, v_out) of the snapshots."""
+        B = self.s.shape[0]
+        no_steps, no_idx, no_out = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((B, 0, 0))
+        flat = np.zeros((B, 1))
+        out, sched = self.out, self.sched
+        vel = (sched["velocity"], self.vb, out["velocity"]) if "velocity" in sched else (no_steps, no_idx, no_out)
+        cf = ((sched["contact_force"], self.cf, out["contact_force"]) if "contact_force" in sched
+              else (no_steps, no_idx, no_out))
+        snap = ((sched["snapshot"], out["u_history"], out["v_history"]) if "snapshot" in sched
+                else (no_steps, no_out, no_out))
+        peaks = (self.do_force, out.get("peak_force", flat), out.get("peak_force_time", flat),
+                 self.do_ke, out.get("peak_ke", flat))
+        return (self.peak_every, *peaks, *vel, *cf, *snap)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return self.out

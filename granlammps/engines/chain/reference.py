@@ -1,0 +1,135 @@
+"""The NumPy reference of the chain engine: force evaluation and one Python iteration per step.
+
+Overlap of contact c (beads c, c+1): delta_c = u_c - u_{c+1} + delta0_c [m]
+(precompression > 0, gap < 0); Hertz force k delta^{3/2} [N] for delta > 0.
+Optional second-neighbour contacts (i, i+2) have their own stiffness and
+reference overlap.  Ends are free; a precompressed chain is held by a
+constant end load (the static contact force) pushing bead 0 towards +x and
+bead N-1 towards -x, so that the reference state is an equilibrium.
+
+The compiled loops of :mod:`granlammps.engines.chain.kernels` do the same
+arithmetic in the same order; both must agree bit for bit.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from granlammps.engines.chain.system import ChainSystem
+
+
+class Forces:
+    """Force evaluation with preallocated work arrays (hot path of the reference loops)."""
+
+    def __init__(self, system: ChainSystem):
+        self.s = system
+        B, N = system.shape
+        self.inv_m = 1.0 / system.masses
+        self.acc = np.empty((B, N))
+        self.d = np.empty((B, N - 1))
+        self.f = np.empty((B, N - 1))
+        if system.k2 is not None:
+            self.d2 = np.empty((B, N - 2))
+            self.f2 = np.empty((B, N - 2))
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        """Acceleration [m/s^2] at displacement u [m]; contact forces [N] left in self.f (, self.f2)."""
+        s, acc, d, f = self.s, self.acc, self.d, self.f
+        np.subtract(u[:, :-1], u[:, 1:], out=d)
+        d += s.delta0
+        np.maximum(d, 0.0, out=d)
+        np.sqrt(d, out=f)
+        f *= d
+        f *= s.k
+        acc[:, 0] = -f[:, 0]
+        np.subtract(f[:, :-1], f[:, 1:], out=acc[:, 1:-1])
+        acc[:, -1] = f[:, -1]
+        if s.k2 is not None:
+            d2, f2 = self.d2, self.f2
+            np.subtract(u[:, :-2], u[:, 2:], out=d2)
+            d2 += s.delta0_2
+            np.maximum(d2, 0.0, out=d2)
+            np.sqrt(d2, out=f2)
+            f2 *= d2
+            f2 *= s.k2
+            acc[:, 2:] += f2
+            acc[:, :-2] -= f2
+        acc[:, 0] += s.end_load
+        acc[:, -1] -= s.end_load
+        acc *= self.inv_m
+        return acc
+
+    def potential(self, u: np.ndarray) -> np.ndarray:
+        """Potential energy [J] per chain (B,), after a call at the same u."""
+        s = self.s
+        pe = 0.4 * np.sum(self.f * self.d, axis=1)
+        if s.k2 is not None:
+            pe += 0.4 * np.sum(self.f2 * self.d2, axis=1)
+        pe += s.end_load * (u[:, -1] - u[:, 0])
+        return pe
+
+    def total_compressive(self) -> np.ndarray:
+        """Total compressive force per bead (2.3) [N], (B, N), after a call."""
+        B, N = self.s.shape
+        tot = np.zeros((B, N))
+        tot[:, :-1] += self.f
+        tot[:, 1:] += self.f
+        if self.s.k2 is not None:
+            tot[:, :-2] += self.f2
+            tot[:, 2:] += self.f2
+        return tot
+
+
+class CompiledForces(Forces):
+    """:class:`Forces` whose evaluation runs compiled (same arrays, bit-identical values)."""
+
+    def __init__(self, system: ChainSystem):
+        super().__init__(system)
+        B, N = system.shape
+        self.has2 = system.k2 is not None
+        if not self.has2:
+            self.k2 = self.d02 = self.d2 = self.f2 = np.zeros((B, 1))
+        else:
+            self.k2, self.d02 = system.k2, system.delta0_2
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        from granlammps.engines.chain import kernels
+
+        s = self.s
+        kernels.forces_batch(u, s.k, s.delta0, self.has2, self.k2, self.d02, s.end_load, self.inv_m,
+                             self.d, self.f, self.d2, self.f2, self.acc)
+        return self.acc
+
+
+def rk4_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
+    """Classical RK4, one step per Python iteration; ``rec`` observes the state at the start of every step."""
+    h, h2, h6 = dt, 0.5 * dt, dt / 6.0
+    for step in range(steps):
+        a1 = forces(u).copy()
+        rec.observe(step, u, v, forces)
+        u2 = u + h2 * v
+        v2 = v + h2 * a1
+        a2 = forces(u2).copy()
+        u3 = u + h2 * v2
+        v3 = v + h2 * a2
+        a3 = forces(u3).copy()
+        u4 = u + h * v3
+        v4 = v + h * a3
+        a4 = forces(u4)
+        u += h6 * (v + 2.0 * (v2 + v3) + v4)
+        v += h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        if bar is not None and step % 1000 == 999:
+            bar.update(1000)
+
+
+def verlet_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
+    """Velocity Verlet (kick, drift, force, kick); ``rec`` observes each step at its start."""
+    h2 = 0.5 * dt
+    a = forces(u).copy()
+    for step in range(steps):
+        rec.observe(step, u, v, forces)  # forces hold f(u_step)
+        v += h2 * a
+        u += dt * v
+        a = forces(u).copy()
+        v += h2 * a
+        if bar is not None and step % 1000 == 999:
+            bar.update(1000)

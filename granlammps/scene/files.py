@@ -1,0 +1,171 @@
+"""Scene files (TOML): read, validated, unknown keys refused.
+
+``[chain]`` gives a :class:`~granlammps.scene.chain.ChainScene`, ``[packing]`` a
+:class:`~granlammps.scene.packing.PackingScene`; an ``[ensemble]`` table
+(``realizations``, optional ``seed``) wraps either in an
+:class:`~granlammps.scene.ensemble.Ensemble`.  What a run records is given by
+``[[observe]]`` tables (``kind`` = an observer kind, its fields, and one of
+``every`` / ``at_s`` / ``at_end``); the ``[observables]`` table of earlier
+files is still read (:func:`granlammps.observe.observers.from_legacy_table`).
+Keys carry their unit (``radius_m``, ``duration_s``, ``E_Pa``).
+"""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from granlammps.errors import ScenarioError, require
+from granlammps.observe.observers import from_legacy_table, from_tables
+from granlammps.physics.materials import material
+from granlammps.scene.chain import ChainRandomness, ChainScene, _per_bead
+
+_CHAIN_KEYS = {
+    "n_beads", "radius_m", "material", "E_Pa", "nu", "density_kg_per_m3", "mass_kg",
+    "impact_velocity_m_per_s", "precompression_m", "gaps_m",
+}
+_SECTIONS = {
+    "impact": {"kind", "speed_m_per_s", "theta_deg", "index"},
+    "materials": {"big", "intruder"},
+    "randomness": {"eps", "dist", "prop", "first"},
+    "time": {"duration_s", "dt_s"},
+    "ensemble": {"realizations", "seed"},
+}
+
+
+def _table(data: dict, name: str, required: bool = True) -> dict:
+    if required:
+        require(name in data, f"[{name}]", "a table present in the scene file")
+    table = dict(data.get(name, {}))
+    allowed = _SECTIONS.get(name)
+    if allowed is not None:
+        unknown = set(table) - allowed
+        if unknown:
+            raise ScenarioError(f"{name}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+    return table
+
+
+def observers_from_dict(data: dict) -> tuple:
+    """The observers of a parsed scene file: ``[[observe]]`` tables or the legacy ``[observables]``."""
+    if "observe" in data and "observables" in data:
+        raise ScenarioError("scene file: give [[observe]] tables or an [observables] table, not both")
+    if "observe" in data:
+        require(isinstance(data["observe"], list), "[[observe]]", "an array of tables ([[observe]] entries)")
+        return from_tables(data["observe"])
+    return from_legacy_table(data.get("observables", {}))
+
+
+def _time(data: dict) -> tuple[float, float | None]:
+    t = _table(data, "time")
+    require("duration_s" in t, "time.duration_s", "given (required field, > 0 s)")
+    return float(t["duration_s"]), None if "dt_s" not in t else float(t["dt_s"])
+
+
+def chain_scene_from_dict(data: dict) -> ChainScene:
+    """Parse ``{name, seed, [chain], [randomness], [time], observers}`` into a :class:`ChainScene`."""
+    require("chain" in data, "[chain]", "a table present in the scene file")
+    c = data["chain"]
+    unknown = set(c) - _CHAIN_KEYS
+    if unknown:
+        raise ScenarioError(f"chain: unknown key(s) {sorted(unknown)}; allowed: {sorted(_CHAIN_KEYS)}")
+    for key in ("n_beads", "radius_m", "impact_velocity_m_per_s"):
+        require(key in c, f"chain.{key}", "given (required field)")
+    duration, dt = _time(data)
+    n = c["n_beads"]
+    require(isinstance(n, int) and n >= 2, "chain.n_beads", "an integer >= 2", n)
+    mat = material(c["material"]) if "material" in c else None
+    require(mat is not None or ("E_Pa" in c and "nu" in c), "chain.material", "given, or both chain.E_Pa and chain.nu")
+    E = c.get("E_Pa", mat.E if mat else None)
+    nu = c.get("nu", mat.nu if mat else None)
+    radii = _per_bead(c["radius_m"], n, "chain.radius_m")
+    require(np.all(radii > 0), "chain.radius_m", "> 0 m", float(np.min(radii)))
+    rho = None
+    if "mass_kg" in c:
+        masses = c["mass_kg"]
+    else:
+        rho = c.get("density_kg_per_m3", mat.rho if mat else None)
+        require(rho is not None, "chain.density_kg_per_m3", "given (or chain.mass_kg, or chain.material)")
+        rho = _per_bead(rho, n, "chain.density_kg_per_m3")
+        require(np.all(rho > 0), "chain.density_kg_per_m3", "> 0 kg/m^3", float(np.min(rho)))
+        masses = 4.0 / 3.0 * np.pi * radii**3 * rho
+    rnd = _table(data, "randomness", required=False)
+    randomness = ChainRandomness(**rnd) if rnd else None
+    scene = ChainScene(
+        radii=radii, masses=masses, E=E, nu=nu, impact_velocity=float(c["impact_velocity_m_per_s"]),
+        dt=1.0, steps=1, observers=observers_from_dict(data), gaps=c.get("gaps_m"),
+        precompression=float(c.get("precompression_m", 0.0)), name=str(data.get("name", "chain")),
+        seed=data.get("seed"), density=rho, randomness=randomness,
+    )
+    return scene.with_duration(duration, dt)
+
+
+def packing_scene_from_dict(data: dict):
+    """Parse ``{name, seed, [packing], [impact], [materials], [randomness], [time], observers}``.
+
+    ``[packing]`` holds ``lattice`` (a name of :data:`granlammps.build.packings.PACKINGS`)
+    and that generator's own keyword arguments (``n_layers``, ``R``, ``nx`` ...).
+    """
+    from granlammps.build.packings import make_packing
+    from granlammps.scene.packing import Impact, MassRandomness, PackingScene
+
+    pk = dict(_table(data, "packing"))
+    require("lattice" in pk, "packing.lattice", "given (required field)")
+    lattice = pk.pop("lattice")
+    packing = make_packing(lattice, **pk)
+    imp = _table(data, "impact")
+    require("speed_m_per_s" in imp, "impact.speed_m_per_s", "given (required field)")
+    impact = Impact(kind=imp.get("kind", "planar"), speed=float(imp["speed_m_per_s"]),
+                    theta_deg=float(imp.get("theta_deg", 90.0)), index=int(imp.get("index", 0)))
+    mats = _table(data, "materials", required=False)
+    materials = (material(mats.get("big", "steel")), material(mats.get("intruder", mats.get("big", "steel"))))
+    rnd = _table(data, "randomness", required=False)
+    extra = set(rnd) - {"eps", "dist"}
+    require(not extra, "randomness", "eps and dist only for a packing (random mass)", sorted(extra))
+    duration, dt = _time(data)
+    return PackingScene.timed(
+        packing, impact, duration=duration, dt=dt, observers=observers_from_dict(data), materials=materials,
+        randomness=MassRandomness(float(rnd.get("eps", 0.0)), rnd.get("dist", "uniform")),
+        seed=int(data.get("seed", 12345)), name=str(data.get("name", lattice)),
+    )
+
+
+def scene_from_dict(data: dict):
+    """A scene (or an ensemble, with an ``[ensemble]`` table) from a parsed scene file."""
+    scene = packing_scene_from_dict(data) if "packing" in data else chain_scene_from_dict(data)
+    if "ensemble" not in data:
+        return scene
+    from granlammps.scene.ensemble import Ensemble
+
+    ens = _table(data, "ensemble")
+    require("realizations" in ens, "ensemble.realizations", "given (an integer >= 1)")
+    seed = ens.get("seed", data.get("seed", 12345))
+    return Ensemble(scene, realizations=ens["realizations"], seed=seed)
+
+
+def read_toml(path: str | Path) -> dict:
+    """A TOML file as a dict; a missing or malformed file is a ScenarioError naming it."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError(f"scene file {path}: cannot be read ({exc})") from exc
+
+
+def load_scene(path: str | Path):
+    """A scene file: ``[chain]`` gives a ChainScene, ``[packing]`` a PackingScene, ``[ensemble]`` an Ensemble."""
+    return scene_from_dict(read_toml(path))
+
+
+def bundled_path(name: str) -> Path:
+    """Path of a file shipped in ``inputs/`` (``name`` without ``.toml``)."""
+    from importlib import resources
+
+    path = resources.files("granlammps.inputs").joinpath(f"{name}.toml")
+    require(path.is_file(), "scene", f"a file of inputs/ (no {name}.toml)", name)
+    return Path(str(path))
+
+
+def bundled_scene(name: str):
+    """A scene file shipped in ``inputs/`` (e.g. ``"plane-equivalence-fcc.quick"``)."""
+    return load_scene(bundled_path(name))

@@ -1,0 +1,61 @@
+"""The import rule of ARCHITECTURE.md, checked on the source: data flows one way."""
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "granlammps"
+UPSTREAM = ("physics", "build", "scene", "observe")
+#: what code outside granlammps/engines may take from it: the entry point and the engine names
+PUBLIC = {"granlammps.engines": {"run", "ENGINES", "world"}}
+
+
+def _imports(path: Path):
+    """(module, names) of every import in ``path`` (absolute and relative, at any depth)."""
+    tree = ast.parse(path.read_text())
+    here = path.relative_to(ROOT).with_suffix("").parts
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                yield a.name, set()
+        elif isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            if node.level:
+                base = here[: len(here) - node.level]
+                mod = ".".join(base + ((mod,) if mod else ()))
+            yield mod, {a.name for a in node.names}
+
+
+def _files(*parts):
+    return sorted((PKG.joinpath(*parts)).rglob("*.py"))
+
+
+@pytest.mark.parametrize("stage", UPSTREAM)
+def test_upstream_stages_never_import_engines(stage):
+    bad = [(f.name, m) for f in _files(stage) for m, _ in _imports(f) if m.startswith("granlammps.engines")]
+    assert not bad, f"{stage}/ imports engines: {bad}"
+
+
+def _outside_engines():
+    files = [f for f in PKG.rglob("*.py") if "engines" not in f.relative_to(PKG).parts]
+    return files + sorted((ROOT / "benchmarks").glob("*.py"))
+
+
+def test_nothing_outside_the_engines_imports_engine_internals():
+    bad = []
+    for f in _outside_engines():
+        for mod, names in _imports(f):
+            if mod.startswith("granlammps.engines") and not (mod in PUBLIC and names <= PUBLIC[mod]):
+                bad.append((str(f.relative_to(ROOT)), mod, sorted(names)))
+    assert not bad, f"engine internals imported outside granlammps/engines: {bad}"
+
+
+def test_no_reproduction_imports_another():
+    shared = {"granlammps.reproduce", "granlammps.reproduce.catalog"}  # Context/Report/register, the catalog
+    bad = []
+    for f in _files("reproduce"):
+        for mod, _ in _imports(f):
+            if mod.startswith("granlammps.reproduce") and mod not in shared:
+                bad.append((f.name, mod))
+    assert not bad, f"reproduction modules importing each other: {bad}"
