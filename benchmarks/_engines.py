@@ -10,8 +10,8 @@ sampling and interpolation are identical for every engine and cancel in the
 errors, which are then integration errors only.  The separate error of
 sampling a running peak every k steps is measured by sampling_error().
 
-* chain: granlammps.engines.chain.solver.rk4 or granlammps.engines.chain.verlet.verlet (compiled
-  kernels), histories every SAMPLE_S.
+* chain: ``granlammps.run(scene, "chain", integrator="rk4" | "verlet")`` (compiled kernels),
+  histories every SAMPLE_S.
 * lammps: the package's deck (granlammps.engines.lammps.deck.render_deck) plus, in
   place of the Python runner's stops, in-engine reductions stored by
   ``fix vector``: prefix sums of f_x give the contact forces
@@ -20,20 +20,24 @@ sampling a running peak every k steps is measured by sampling_error().
   V = (2/5) sum F (2R - dist) (uniform radius).  LAMMPS runs uninterrupted.
 * dop853: scipy.integrate.solve_ivp(method="DOP853") on the same equations
   with the compiled force, dense output at the sample times.
+
+The LAMMPS and DOP853 paths are not runs of an engine but the bare tools on
+the engine's inputs, so they read engine internals (the deck, the chain's
+arrays and force kernel); every run of an engine goes through granlammps.run.
 """
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
-from granlammps.engines.chain.system import ChainSystem
-from granlammps.engines.chain.solver import rk4
-from granlammps.engines.chain.kernels import _accel
-from granlammps.engines.chain.verlet import verlet
-from granlammps.physics.materials import STEEL
-from granlammps.observe.observables import Observables
+import granlammps
 from granlammps.build.randomness import random_factors, realization_rngs
+from granlammps.engines.chain.kernels import _accel
+from granlammps.engines.chain.system import system_of
+from granlammps.observe import ContactForce, Energy, Every, PeakForce
+from granlammps.physics.materials import STEEL
 from granlammps.scene.chain import ChainScene
 
 RADIUS = 5e-3
@@ -45,7 +49,7 @@ def problem(n: int, eps: float, seed: int = 2014):
     scene = ChainScene.uniform(n, radius=RADIUS, mat=STEEL, impact_velocity=1.0, duration=1e-3, dt=1e-7,
                                name=f"wp-eps{eps:g}")
     if eps > 0:
-        scene.masses = scene.masses * random_factors(realization_rngs(seed, 1)[0], n, eps)
+        scene = replace(scene, masses=scene.masses * random_factors(realization_rngs(seed, 1)[0], n, eps))
     # leading pulse at ~520 m/s (ordered), slower as it decays (eps = 0.5: ~21 ms for 1000 beads)
     duration = (15.6e-3 if eps == 0 else 22.4e-3) * n / 1000
     probes = [n // 4, n // 2, 3 * n // 4]
@@ -93,13 +97,13 @@ def run_chain(scene, duration, probes, far, dt, kernel="numba", scheme="rk4"):
     every = int(round(SAMPLE_S / dt))
     assert abs(every * dt - SAMPLE_S) < 1e-9 * SAMPLE_S, (dt, SAMPLE_S)
     beads, contacts = _contacts(probes, far)
-    obs = Observables(every=every, contact_forces=tuple(contacts), energy=True)
+    obs = (ContactForce(Every(every), contacts=tuple(contacts)), Energy(Every(every)))
     steps = int(round(duration / dt))
-    system = scene.to_system()
-    integrate = rk4 if scheme == "rk4" else verlet
-    integrate(system, dt, 2 * every, obs, kernel=kernel)  # compile / warm up
+    go = lambda n_steps: granlammps.run(replace(scene, dt=dt, steps=n_steps, observers=obs), "chain",  # noqa: E731
+                                        integrator=scheme, kernel=kernel, progress=False)
+    go(2 * every)  # compile / warm up
     t0 = time.perf_counter()
-    out = integrate(system, dt, steps, obs, kernel=kernel)
+    out = go(steps)
     wall = time.perf_counter() - t0
     tot = totals_from_contacts(out["contact_force"][0], contacts, beads)
     return wall, functionals(out["time"], tot, out["ke"][0] + out["pe"][0]), steps
@@ -114,8 +118,10 @@ def run_lammps(scene, duration, probes, far, dt, workdir):
 
     every = int(round(SAMPLE_S / dt))
     steps = int(round(duration / dt))
-    p = scene.to_particles()
-    deck = render_deck(p, Observables(), dt, steps, "wp", "work-precision")
+    from granlammps.engines.lammps.particles import particles_of
+
+    p = particles_of(scene)
+    deck = render_deck(p, (), dt, steps, "wp", "work-precision")
     beads, contacts = _contacts(probes, far)
     lines = []
     for c in contacts:  # F_{c,c+1} = -sum_{j<=c} f_x,j ; bead index j has atom id j+1
@@ -159,7 +165,7 @@ def run_lammps(scene, duration, probes, far, dt, workdir):
 def run_dop853(scene, duration, probes, far, rtol):
     from scipy.integrate import solve_ivp
 
-    s = scene.to_system()
+    s = system_of(scene)
     n = scene.n
     m, k, d0 = s.masses[0], s.k[0], s.delta0[0]
     inv_m = 1.0 / m
@@ -190,12 +196,11 @@ def run_dop853(scene, duration, probes, far, rtol):
 
 def sampling_error(scene, duration, probes, dt, ks):
     """Relative error of the running peak force at the probes, sampled every k steps, against k = 1."""
-    system = scene.to_system()
     steps = int(round(duration / dt))
     ref = None
     out = {}
     for k in ks:
-        r = rk4(system, dt, steps, Observables(every=10**9, peak_every=k, peak_force=True))
+        r = granlammps.run(replace(scene, dt=dt, steps=steps, observers=(PeakForce(Every(k)),)), "chain")
         pf = r["peak_force"][0][probes]
         if ref is None:
             ref = pf

@@ -9,8 +9,9 @@ compiled kernel (granlammps.engines.chain.kernels) and the pure-NumPy reference 
 same process; the figure is the best of a few repeats (the machine may be
 shared), after a warm-up that compiles the kernel.
 
-Writes out/chain_throughput.json: bead_steps_per_s[case] for the compiled
-path (the one ``rk4`` uses), and the NumPy reference and the ratio beside it.
+Runs go through ``granlammps.run`` (a batch is an Ensemble of the chain, run as
+one batch).  Writes out/chain_throughput.json: bead_steps_per_s[case] for the
+compiled path (the default), and the NumPy reference and the ratio beside it.
 """
 from __future__ import annotations
 
@@ -22,34 +23,38 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core (NumPy's BLAS is not used, but be explicit)
 
+from dataclasses import replace  # noqa: E402
+
 import numpy as np  # noqa: E402
 
-from granlammps.engines.chain.system import ChainSystem
-from granlammps.engines.chain.solver import rk4  # noqa: E402
+import granlammps  # noqa: E402
+from granlammps.observe import Every, PeakForce  # noqa: E402
 from granlammps.physics.materials import STEEL  # noqa: E402
-from granlammps.observe.observables import Observables  # noqa: E402
 from granlammps.scene.chain import ChainScene  # noqa: E402
+from granlammps.scene.ensemble import Ensemble  # noqa: E402
 
 GOAL = 5e7
 CASES = {"1x1000": (1, 1000), "1x20000": (1, 20000), "256x520": (256, 520)}
 WORK = {"quick": 2e8, "full": 2e9}  # bead-steps per timed run of the compiled path
 
 
-def batch(n_chains: int, n_beads: int) -> tuple[ChainSystem, float]:
-    scene = ChainScene.uniform(n_beads, radius=5e-3, mat=STEEL, impact_velocity=1.0, duration=1e-3)
-    s = scene.to_system()
-    rep = lambda a: np.repeat(a, n_chains, axis=0)  # noqa: E731
-    return ChainSystem(masses=rep(s.masses), k=rep(s.k), delta0=rep(s.delta0), v0=rep(s.v0)), scene.dt
+def batch(n_chains: int, n_beads: int):
+    """(scene or ensemble of ``n_chains`` identical ordered chains, (B, N)), the peak force recorded every step."""
+    scene = ChainScene.uniform(n_beads, radius=5e-3, mat=STEEL, impact_velocity=1.0, duration=1e-3,
+                               observers=(PeakForce(Every(1)),))
+    return (scene if n_chains == 1 else Ensemble(scene, realizations=n_chains)), (n_chains, n_beads)
 
 
-def measure(system, dt, steps, kernel, repeats):
-    obs = Observables(every=10**9, peak_force=True)
+def measure(target, shape, steps, kernel, repeats):
+    scene = target.scene if isinstance(target, Ensemble) else target
+    timed = replace(scene, steps=steps)
+    timed = replace(target, scene=timed) if isinstance(target, Ensemble) else timed
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        rk4(system, dt, steps, obs, kernel=kernel)
+        granlammps.run(timed, "chain", kernel=kernel, progress=False)
         best = min(best, time.perf_counter() - t0)
-    B, N = system.shape
+    B, N = shape
     return B * N * steps / best
 
 
@@ -60,15 +65,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
     mode = "quick" if args.quick else "full"
     args.out.mkdir(parents=True, exist_ok=True)
-    warm, dt = batch(1, 10)
-    rk4(warm, dt, 10, Observables(peak_force=True), kernel="numba")
+    warm, shape = batch(1, 10)
+    measure(warm, shape, 10, "numba", 1)  # compile (or load) the kernel
     result = {"mode": mode, "goal_bead_steps_per_s": GOAL, "bead_steps_per_s": {}, "numpy_bead_steps_per_s": {},
               "speedup_over_numpy": {}, "steps": {}}
     for name, (B, N) in CASES.items():
-        system, dt = batch(B, N)
+        target, shape = batch(B, N)
         steps = max(10, int(WORK[mode] / (B * N)))
-        fast = measure(system, dt, steps, "numba", 3)
-        ref = measure(system, dt, max(10, steps // 20), "numpy", 2)
+        fast = measure(target, shape, steps, "numba", 3)
+        ref = measure(target, shape, max(10, steps // 20), "numpy", 2)
         result["bead_steps_per_s"][name] = fast
         result["numpy_bead_steps_per_s"][name] = ref
         result["speedup_over_numpy"][name] = fast / ref

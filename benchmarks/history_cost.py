@@ -5,15 +5,16 @@
 Issue 9 asks for a ratio <= 1.5 (a history sample should cost about what
 copying its numbers costs; the recording happens inside the compiled loop).
 Cases, each measured against the same run without any observer, in this
-process, after a warm-up that compiles the kernel (best of a few repeats;
-the machine may be shared):
+process, after a warm-up that compiles the kernel (best of 5 (batch: 3)
+rounds, each round running every variant once, so that the load of the shared
+machine hits them alike):
 
 * 200 beads, 60 000 RK4 steps: the velocity of 5 beads every step, of all
   200 beads every step, and a Snapshot (u and v of every bead) every k steps;
 * a batch of 256 chains x 520 beads (an Ensemble of a random-mass chain run
-  as one batch), 2000 steps (quick: 500): the velocity of 52 beads (every 10th)
-  every step (256 x 2001 x 52 doubles = 0.21 GB), of all 520 beads every step
-  (2.1 GB), and Snapshots every k steps.
+  as one batch), 1000 steps (quick: 300): the velocity of 52 beads (every 10th)
+  every step (256 x 1001 x 52 doubles = 0.11 GB), of all 520 beads every step
+  (1.07 GB), and Snapshots every k steps.
 
 Everything runs through ``granlammps.run``; the batch figures include its
 per-member split and stacking of the arrays (a copy of the history).
@@ -47,13 +48,20 @@ def chain(n: int, steps: int, observers=(), random: bool = False) -> ChainScene:
     return scene
 
 
-def wall(target, repeats: int) -> float:
-    """Best wall time [s] of ``granlammps.run(target, "chain")`` over ``repeats`` runs."""
-    best = float("inf")
+def wall(target) -> float:
+    """Wall time [s] of one ``granlammps.run(target, "chain")``."""
+    t0 = time.perf_counter()
+    granlammps.run(target, "chain", kernel="numba", progress=False)
+    return time.perf_counter() - t0
+
+
+def best_walls(targets: dict, repeats: int) -> dict:
+    """Best wall time [s] of each target over ``repeats`` rounds, the targets interleaved in each round
+    (so that a change of the machine's load hits them alike)."""
+    best = dict.fromkeys(targets, float("inf"))
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        granlammps.run(target, "chain", kernel="numba", progress=False)
-        best = min(best, time.perf_counter() - t0)
+        for name, target in targets.items():
+            best[name] = min(best[name], wall(target))
     return best
 
 
@@ -67,7 +75,7 @@ def cases(quick: bool) -> dict:
         "snapshot every 10 steps": [Snapshot(Every(10))],
         "snapshot every 100 steps": [Snapshot(Every(100))],
     }
-    B, n2, s2 = 256, 520, 500 if quick else 2000
+    B, n2, s2 = 256, 520, 300 if quick else 1000
     batch = {
         "velocity 52 beads, every step": [ParticleVelocity(Every(1), particles=tuple(range(0, n2, 10)))],
         "velocity 520 beads, every step": [ParticleVelocity(Every(1), particles=tuple(range(n2)))],
@@ -91,17 +99,17 @@ def main(argv=None):
                    kernel="numba")  # warm-up: compile (or load) the kernel
     result = {"mode": "quick" if args.quick else "full", "goal_ratio": GOAL, "cases": {}}
     for name, (bare, recorded, what) in cases(args.quick).items():
-        repeats = 3 if name.startswith("1x") else 2
-        base = wall(bare, repeats)
+        best = best_walls({"none": bare, **recorded}, 5 if name.startswith("1x") else 3)
+        base = best.pop("none")
         rows = {}
-        for label, target in recorded.items():
-            t = wall(target, repeats)
+        for label, t in best.items():
             rows[label] = {"wall_s": t, "ratio": t / base}
             print(f"{what}: {label:>32}: {t:.3f} s / {base:.3f} s = {t / base:.2f}", flush=True)
         result["cases"][name] = {"what": what, "wall_s_without_history": base, "with": rows}
     every_step = [r["ratio"] for c in result["cases"].values() for k, r in c["with"].items() if "velocity" in k]
     result["goal_met"] = bool(max(every_step) <= GOAL)
-    print(f"worst velocity-every-step ratio {max(every_step):.2f}: goal <= {GOAL} {'met' if result['goal_met'] else 'NOT met'}")
+    verdict = "met" if result["goal_met"] else "NOT met"
+    print(f"worst velocity-every-step ratio {max(every_step):.2f}: goal <= {GOAL} {verdict}")
     (args.out / "history_cost.json").write_text(json.dumps(result, indent=1))
     print(f"wrote {args.out / 'history_cost.json'}")
 

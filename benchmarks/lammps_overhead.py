@@ -33,27 +33,25 @@ DT = 2.5e-8
 PEAK_EVERY = 20
 
 
-def _scene(n: int, steps: int, obs):
+def _scene(n: int, steps: int, obs=()):
     from granlammps.build import packings
     from granlammps.scene.packing import Impact, PackingScene
 
     pk = packings.square_intruder_2d(n, mode="point")
-    return PackingScene(pk, Impact("point", np.sqrt(2.0)), dt=DT, steps=steps, observables=obs, name="sq2d")
+    return PackingScene(pk, Impact("point", np.sqrt(2.0)), dt=DT, steps=steps, observers=tuple(obs), name="sq2d")
 
 
 def _run(n: int, steps: int, obs, workdir: Path, comm=None):
-    from granlammps.engines import run_packing
+    import granlammps
 
-    return run_packing(_scene(n, steps, obs), workdir=workdir, comm=comm)
+    return granlammps.run(_scene(n, steps, obs), "lammps", workdir=workdir, comm=comm)
 
 
 def worker(n: int, steps: int, workdir: Path) -> None:
     """(e): the bare granlammps run under mpirun; rank 0 prints its wall time as JSON."""
     from mpi4py import MPI
 
-    from granlammps.observe.observables import Observables
-
-    res = _run(n, steps, Observables(), workdir, comm=MPI.COMM_WORLD)
+    res = _run(n, steps, (), workdir, comm=MPI.COMM_WORLD)
     if MPI.COMM_WORLD.rank == 0:
         print(json.dumps({"wall_s": res.provenance["wall_s"], "ranks": res.provenance["ranks"]}))
 
@@ -67,23 +65,23 @@ def main(argv=None) -> int:
     if args.worker:
         worker(int(args.worker[0]), int(args.worker[1]), Path(args.worker[2]))
         return 0
-    from granlammps.observe.observables import Observables
+    from granlammps.observe import Every, PeakForce
 
     n, steps = SIZES["quick" if args.quick else "full"]
     out = args.out
     work = out / "lammps_overhead_runs"
     bin_dir = Path(sys.executable).parent
-    spheres = _scene(n, 1, Observables()).packing.n
+    spheres = _scene(n, 1).packing.n
     print(f"square packing with intruders: {spheres} spheres, {steps} steps of {DT} s", flush=True)
 
-    a = _run(n, steps, Observables(), work / "a")
+    a = _run(n, steps, (), work / "a")
     t0 = time.perf_counter()
     subprocess.run([str(bin_dir / "lmp"), "-in", "in.sq2d.lmp", "-log", "none", "-screen", "none"],
                    cwd=work / "a", check=True)
     wall_b = time.perf_counter() - t0
-    c = _run(n, steps, Observables(peak_force=True, peak_every=PEAK_EVERY, peak_refine=True, every=steps), work / "c")
-    c_plain = _run(n, steps, Observables(peak_force=True, peak_every=PEAK_EVERY, every=steps), work / "c_plain")
-    d = _run(n, steps, Observables(peak_force=True, peak_every=1, every=steps), work / "d")
+    c = _run(n, steps, (PeakForce(Every(PEAK_EVERY), refine=True),), work / "c")
+    c_plain = _run(n, steps, (PeakForce(Every(PEAK_EVERY)),), work / "c_plain")
+    d = _run(n, steps, (PeakForce(Every(1)),), work / "d")
     proc = subprocess.run([str(bin_dir / "mpirun"), "-np", "2", sys.executable, __file__, "--worker", str(n),
                            str(steps), str(work / "e")], capture_output=True, text=True, check=True)
     e = json.loads(proc.stdout.strip().splitlines()[-1])

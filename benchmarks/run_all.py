@@ -1,4 +1,4 @@
-"""Run every benchmark: chain throughput, stability suite, work-precision, LAMMPS overhead.
+"""Run every benchmark: chain throughput, history cost, stability suite, work-precision, LAMMPS overhead.
 
     python benchmarks/run_all.py [--quick] [--out benchmarks/out]
 
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ["chain_throughput.py", "stability.py", "work_precision.py", "lammps_overhead.py"]
+SCRIPTS = ["chain_throughput.py", "history_cost.py", "stability.py", "work_precision.py", "lammps_overhead.py"]
 
 
 def main(argv=None) -> int:

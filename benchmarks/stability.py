@@ -5,9 +5,10 @@
 Each case is a ChainScene (SI) run through ``granlammps.run``, its dt taken from
 granlammps.physics.timestep.suggest_dt and checked by check_dt, with the energy
 recorded (the two dimer cases have second-neighbour contacts, which no scene
-describes yet: they are ChainSystems integrated by the chain engine directly); a second attempt with the thesis' dt = 1e-7 s
-shows whether a fixed dt would have been refused (above the stability limit),
-warned about (above the accuracy fraction) or accepted.  Cases:
+describes yet: they are ChainSystems integrated by the chain engine directly);
+a second attempt with the thesis' dt = 1e-7 s shows whether a fixed dt would
+have been refused (above the stability limit), warned about (above the
+accuracy fraction) or accepted.  Cases:
 
 * dimer-eps0.001:  nonlocal dimer chain (5.4), eps = m2/m1 = 0.001, alpha = 0.6436
 * dimer-alpha1.28: alpha = 1.28 (alpha_max ~ 1.287), eps = 0.07107

@@ -30,13 +30,14 @@ def _batch(nonlocal_: bool, precompressed: bool, n: int = 40) -> ChainSystem:
     extra = dict(k2=np.full((3, n - 2), 0.3 * K), delta0_2=-2e-6) if nonlocal_ else {}
     v0 = np.zeros((3, n))
     v0[:, 0] = [1.0, 2.0, 0.5]
-    return ChainSystem(masses=M * (1 + 0.6 * rng.uniform(-1, 1, (3, n))), k=K * (1 + 0.2 * rng.uniform(-1, 1, (3, n - 1))),
-                       delta0=delta0, v0=v0, end_load=np.full(3, K * d0**1.5), **extra)
+    masses = M * (1 + 0.6 * rng.uniform(-1, 1, (3, n)))
+    k = K * (1 + 0.2 * rng.uniform(-1, 1, (3, n - 1)))
+    return ChainSystem(masses=masses, k=k, delta0=delta0, v0=v0, end_load=np.full(3, K * d0**1.5), **extra)
 
 
 def _all(every: int = 7, peak: int = 3, n: int = 40) -> tuple:
-    return (ParticleVelocity(Every(every), particles=(0, 5, n - 1)), ContactForce(Every(every), contacts=(1, 20, n - 2)),
-            Energy(Every(every)), Momentum(Every(every)), Virial(Every(every)), Snapshot(Every(every)),
+    return (ParticleVelocity(Every(every), particles=(0, 5, n - 1)),
+            ContactForce(Every(every), contacts=(1, 20, n - 2)), Energy(Every(every)), Momentum(Every(every)), Virial(Every(every)), Snapshot(Every(every)),
             PeakForce(Every(peak)), PeakKE(Every(peak)))
 
 

@@ -2,21 +2,22 @@
 import json
 import math
 
-import numpy as np
 import pytest
 
-from granlammps.analysis import decay
+from granlammps.analysis import decay, solitary
 from granlammps.build.random_chain import RandomChain
-from granlammps.reproduce import run_experiment
-from granlammps.reproduce.chain_decay import solitary_run, solitary_values
-from granlammps.reproduce import chain_study
-from granlammps.reproduce.chain_study import fit_case, run_case
+from granlammps.reproduce import Context, run_experiment
+from granlammps.reproduce.chain_decay import cases_for, solitary_run
+
+
+def _solitary(n, **kw):
+    scene, res, w = solitary_run(n, **kw)
+    return scene, res, w, solitary.summary(scene, res, w)
 
 
 @pytest.fixture(scope="module")
 def ordered():
-    scene, res, w = solitary_run(120)
-    return scene, res, w, solitary_values(scene, res, w)
+    return _solitary(120)
 
 
 def test_ordered_chain_virial_shares(ordered):
@@ -43,16 +44,18 @@ def test_peak_force_scales_as_V0_six_fifths_and_E_two_fifths(ordered):
     """Hertz chains without precompression are scale invariant: F_m ~ E^{2/5} V0^{6/5} exactly;
     the residual is the peak sampling of the discrete steps (dt scales with the contact time)."""
     *_, base = ordered
-    _, _, _, fast = (lambda s, r, w: (s, r, w, solitary_values(s, r, w)))(*solitary_run(120, velocity=10.0))
+    *_, fast = _solitary(120, velocity=10.0)
     assert fast["F0_N"] / base["F0_N"] == pytest.approx(10**1.2, rel=1e-3)
-    s4, r4, w4 = solitary_run(120, E=4 * 200e9)
-    assert solitary_values(s4, r4, w4)["F0_N"] / base["F0_N"] == pytest.approx(4**0.4, rel=1e-3)
+    *_, stiff = _solitary(120, E=4 * 200e9)
+    assert stiff["F0_N"] / base["F0_N"] == pytest.approx(4**0.4, rel=1e-3)
 
 
 @pytest.fixture(scope="module")
-def strong():
-    c = RandomChain(n_ordered=40, n_random=300, eps=0.9, n_realizations=3, seed=12345)
-    return fit_case(c, run_case(c))
+def strong(tmp_path_factory):
+    ctx = Context(id="test", mode="quick", seed=12345, out=tmp_path_factory.mktemp("chain") / "test")
+    (case,) = cases_for(ctx, [(0.9, "uniform")])
+    assert case.chain == RandomChain(n_ordered=40, n_random=300, eps=0.9, n_realizations=3, seed=12345)
+    return case.fit
 
 
 def test_ke_decay_rates_are_five_thirds_of_force_rates(strong):
@@ -67,42 +70,6 @@ def test_transition_from_lambert_w_is_the_crossing_of_the_fits(strong):
     assert decay.crossing(f, 0.05, strong.x[-1]) == pytest.approx(f.x0, rel=1e-9)
     # at strong randomness the change of regime is sharp: (2.4) lands on the segmented breakpoint
     assert f.x0 == pytest.approx(f.x_break, rel=0.1)
-
-
-def test_run_length_extends_until_the_pulse_reaches_the_far_end():
-    """Random radius (eps = 0.8: beads 0.2-1.8 R0) slows the pulse: a first guess that is too short is
-    extended from the measured front (speed and decay) until the far-end bead is compressed in every
-    realization; the extended run is not wasteful: it ends within 1.3x the latest far-end peak time."""
-    c = RandomChain(n_ordered=20, n_random=150, prop="radius", eps=0.8, n_realizations=2, seed=12345)
-    travel = chain_study.ordered_travel_time(c)
-    res = chain_study.run_to_far_end(c, 0.6 * travel)
-    tried = res.provenance["run_lengths_s"]
-    assert res.provenance["reached_far_end"] and np.all(res["peak_force"][:, -1] > 0)
-    assert len(tried) >= 2 and tried[-1] > tried[0]
-    assert chain_study.needed_duration(c, res, tried[-1]) is None
-    assert tried[-1] < 1.3 * res["peak_force_time"][:, -1].max()
-    # the fit of the extended run uses the whole window
-    fc = fit_case(c, res)
-    assert fc.fit_F.complete and fc.fit_F.x_end == pytest.approx(fc.x[decay.window(fc.x, c.n_ordered)][-1])
-
-
-def _fit(**kw):
-    base = dict(alpha=1.0, F01=1.0, beta=0.8, F02=0.1, x_start=0.05, x_break=1.0, x_end=3.0, x0=1.2,
-                regime2=True, window_fraction=1.0)
-    base.update(kw)
-    return decay.DecayFit(**base)
-
-
-def test_transition_bead_is_null_unless_resolved():
-    R = 5e-3
-    assert chain_study.transition_bead(_fit(), R) == int(1.2 / (2 * R)) + 1
-    assert chain_study.transition_bead(_fit(x_break=2.5), R) is None  # regime II < half the window
-    assert chain_study.transition_bead(_fit(regime2=False), R) is None
-    assert chain_study.transition_bead(_fit(x0=4.3), R) is None  # crossing beyond the data
-    assert chain_study.transition_bead(_fit(x0=float("nan")), R) is None
-    assert chain_study.transition_bead(_fit(window_fraction=0.5), R) is None
-    assert chain_study.alpha(_fit(window_fraction=0.5)) != chain_study.alpha(_fit(window_fraction=0.5))  # NaN
-    assert chain_study.json_safe({"a": [float("nan"), 1.0]}) == {"a": [None, 1.0]}
 
 
 def _transitions_ok(v, n_random=300):
@@ -129,13 +96,29 @@ QUICK_CHECKS = {
 }
 
 
+@pytest.fixture(scope="module")
+def out(tmp_path_factory):
+    """One --out folder for the experiments, as a user's: they share the stored ensembles in out/cache."""
+    return tmp_path_factory.mktemp("reproduce")
+
+
 @pytest.mark.parametrize("eid", sorted(QUICK_CHECKS))
-def test_quick_reproduction_writes_files(eid, tmp_path):
-    folder = run_experiment(eid, "quick", tmp_path, seed=12345)
+def test_quick_reproduction_writes_files(eid, out):
+    folder = run_experiment(eid, "quick", out, seed=12345)
     doc = json.loads((folder / "result.json").read_text())
     assert doc["id"] == eid and doc["mode"] == "quick"
     assert (folder / "data.h5").stat().st_size > 0 and list(folder.glob("*.png"))
     assert QUICK_CHECKS[eid](doc["values"]), doc["values"]
+
+
+def test_rerun_reuses_the_stored_ensembles(tmp_path):
+    """Finished ensembles are kept under <out>/cache: a rerun finds them and gives the same values."""
+    first = json.loads((run_experiment("chain-decay-ke", "quick", tmp_path, seed=12345) / "result.json").read_text())
+    stored = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "cache").iterdir()}
+    assert stored
+    again = json.loads((run_experiment("chain-decay-ke", "quick", tmp_path, seed=12345) / "result.json").read_text())
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "cache").iterdir()} == stored  # none rewritten
+    assert again["values"] == first["values"]
 
 
 def test_random_crosscheck_lammps_agrees(tmp_path):

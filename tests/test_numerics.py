@@ -1,18 +1,20 @@
 """Time step from physics, refused and warned time steps, and the RK4 solver's numerics."""
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from granlammps.physics import contact
-from granlammps.physics import timestep
-from granlammps.engines.chain.system import ChainSystem
-from granlammps.engines.chain.solver import rk4
+from granlammps import run
+from granlammps.engines.chain.solver import integrate
+from granlammps.engines.chain.table import contact_table
 from granlammps.errors import ScenarioError
+from granlammps.observe import AtEnd, ContactForce, Energy, Every, ParticleVelocity, Snapshot
+from granlammps.physics import contact, timestep
 from granlammps.physics.materials import STEEL
-from granlammps.observe.observables import Observables
-from granlammps.scene.chain import ChainScene, suggest_dt
+from granlammps.physics.timestep import suggest_dt
+from granlammps.scene.chain import ChainScene
 
 R = 5e-3
 M = 4 / 3 * np.pi * R**3 * STEEL.rho
@@ -39,11 +41,11 @@ def test_stability_bound_is_the_band_edge_of_the_ordered_chain():
 
 def test_two_bead_collision_at_the_suggested_dt_matches_the_closed_form():
     # head-on collision of equal beads: the velocities exchange, the contact lasts contact_duration(k, m/2, v0)
-    system = ChainSystem(masses=[[M, M]], k=K, delta0=0.0, v0=[[1.0, 0.0]])
-    dt = timestep.suggest_dt(system)
     t_c = float(contact.contact_duration(K, M / 2, 1.0))
-    steps = int(1.5 * t_c / dt)
-    out = rk4(system, dt, steps, Observables(every=1, velocity_beads=(0, 1), contact_forces=(0,), energy=True))
+    scene = ChainScene.uniform(2, radius=R, impact_velocity=1.0, duration=1.5 * t_c)
+    dt = scene.dt
+    obs = (ParticleVelocity(Every(1), particles=(0, 1)), ContactForce(Every(1), contacts=(0,)), Energy(Every(1)))
+    out = run(replace(scene, steps=int(1.5 * t_c / dt), observers=obs), "chain")
     f = out["contact_force"][0][:, 0]
     t_on = out["time"][f > 0]
     assert t_on[-1] - t_on[0] == pytest.approx(t_c, abs=2 * dt)  # sampled every step: +-1 step at each end
@@ -71,15 +73,14 @@ def test_stability_limit_is_where_rk4_really_blows_up():
     # Verlet's limit 2/omega is what check_dt enforces; classical RK4 is stable to 2 sqrt(2)/omega.
     # Just below 2/omega RK4 runs (energy bounded); at 3/omega (> 2 sqrt 2) it diverges: the bound is not vacuous.
     # The chain is precompressed so that its contacts stay closed near the bound's overlap.
-    system = ChainSystem(masses=np.full((1, 20), M), k=K, delta0=1e-5, v0=np.r_[1e-3, np.zeros(19)][None],
-                         end_load=[K * 1e-5**1.5])
-    omega = timestep.max_frequency(system)
-    obs = Observables(every=50, energy=True)
-    ok = rk4(system, 0.99 * 2 / omega, 2000, obs)
+    scene = ChainScene.uniform(20, radius=R, impact_velocity=1e-3, precompression=1e-5, duration=1e-3,
+                               observers=(Energy(Every(50)),))
+    omega = timestep.max_frequency(scene)
+    ok = run(replace(scene, dt=0.99 * 2 / omega, steps=2000), "chain")  # replace: past the scene's dt check
     e = ok["ke"][0] + ok["pe"][0]
     assert np.all(np.isfinite(e)) and np.max(np.abs(e - e[0])) / e[0] < 0.1
     with np.errstate(all="ignore"):
-        bad = rk4(system, 3.0 / omega, 2000, obs)
+        bad = run(replace(scene, dt=3.0 / omega, steps=2000), "chain")
     eb = bad["ke"][0] + bad["pe"][0]
     assert not np.all(np.isfinite(eb)) or np.max(np.abs(eb - eb[0])) / eb[0] > 10
 
@@ -87,13 +88,12 @@ def test_stability_limit_is_where_rk4_really_blows_up():
 def test_rk4_reaches_fourth_order_when_contacts_never_open():
     # a precompressed chain hit gently: the force stays smooth (delta > 0), so classical RK4 shows
     # its formal order; the Hertz onset <delta>^{3/2} is what limits it otherwise (benchmarks/README.md)
-    n = 12
-    system = ChainSystem(masses=np.full((1, n), M), k=K, delta0=2e-6, v0=np.r_[0.01, np.zeros(n - 1)][None],
-                         end_load=[K * 2e-6**1.5])
+    scene = ChainScene.uniform(12, radius=R, impact_velocity=0.01, precompression=2e-6, duration=2e-4,
+                               observers=(Snapshot(AtEnd()),))
     duration = 2e-4
 
     def final_u(dt):
-        out = rk4(system, dt, int(round(duration / dt)), Observables(every=int(round(duration / dt)), histories=True))
+        out = run(replace(scene, dt=dt, steps=int(round(duration / dt))), "chain")
         return out["u_history"][0][-1]
 
     ref = final_u(2.5e-8)
@@ -107,9 +107,8 @@ def test_energy_drift_at_the_suggested_dt_is_independent_of_impact_speed():
     # so the relative energy error at 10 and 100 m/s is the same number (up to rounding)
     drifts = []
     for v in (10.0, 100.0):
-        scene = ChainScene.uniform(40, duration=4e-4 * v ** -0.2, impact_velocity=v,
-                                   observables=Observables(every=20, energy=True))
-        out = rk4(scene.to_system(), scene.dt, scene.steps, scene.observables)
+        scene = ChainScene.uniform(40, duration=4e-4 * v ** -0.2, impact_velocity=v, observers=(Energy(Every(20)),))
+        out = run(scene, "chain")
         e = out["ke"][0] + out["pe"][0]
         drifts.append(np.max(np.abs(e - e[0])) / e[0])
     assert drifts[0] > 0
@@ -124,10 +123,10 @@ def test_tiny_intruder_dimer_runs_stably_at_its_suggested_dt():
     spec = importlib.util.spec_from_file_location("stability", Path(__file__).parents[1] / "benchmarks" / "stability.py")
     stability = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(stability)
-    system = stability.dimer(30, 0.001, 0.6436)
-    dt = timestep.suggest_dt(system)
+    system = stability.dimer(30, 0.001, 0.6436)  # second-neighbour contacts: no scene describes it yet
+    dt = timestep.suggest_dt(contact_table(system))
     ordered = suggest_dt(ChainScene.uniform(30, duration=1e-3))
     assert dt < ordered / 10
-    out = rk4(system, dt, 5000, Observables(every=50, energy=True))
+    out = integrate(system, dt, 5000, (Energy(Every(50)),))
     e = out["ke"][0] + out["pe"][0]
     assert np.max(np.abs(e - e[0])) / e[0] < 1e-6  # measured 5e-10 over 65 000 steps (benchmarks/stability.py)

@@ -1,12 +1,12 @@
-"""Random ordered + random chains (granlammps.build.random_chain): draws, layout, batching, refusals."""
+"""Random ordered + random chains (granlammps.build.random_chain): draws, layout, ensembles, dt, sizes, refusals."""
 import numpy as np
 import pytest
 
-from granlammps.physics import contact
-from granlammps.engines.chain.solver import rk4
+import granlammps
+from granlammps.build.random_chain import RandomChain, chains_for, family_settings, family_size
 from granlammps.errors import ScenarioError
-from granlammps.observe.observables import Observables
-from granlammps.build.random_chain import RandomChain, batch, slices, stable_dt
+from granlammps.observe import Energy, Every, PeakForce, Virial
+from granlammps.physics import contact
 
 
 def test_realizations_reproducible_and_independent_of_ensemble_size():
@@ -29,6 +29,7 @@ def test_mass_randomness_only_in_random_part_and_within_bounds(dist):
     assert abs(f.mean() - 1) < 0.02  # same mean bead (2000 draws, sd 0.35/sqrt(4000) * 3)
     np.testing.assert_array_equal(b["radii"], ch.radius)
     np.testing.assert_array_equal(ch.stiffness(b), ch.k0)  # stiffness untouched
+    np.testing.assert_array_equal(ch.factors(), f)
 
 
 def test_modulus_and_radius_randomness():
@@ -55,6 +56,9 @@ def test_positions_from_the_interface():
     np.testing.assert_allclose(x[:, 4], b["radii"][:, 4])
     np.testing.assert_allclose(np.diff(x, axis=1), b["radii"][:, :-1] + b["radii"][:, 1:])
     np.testing.assert_allclose(r.mean_positions()[4], r.radius)
+    lay = r.layout()
+    np.testing.assert_array_equal(lay["x"], x)
+    assert lay["masses"].shape == (2, 14) and lay["stiffness"].shape == (2, 13)
 
 
 @pytest.mark.parametrize("field,kw", [
@@ -70,34 +74,53 @@ def test_refused_inputs_name_the_field(field, kw):
 
 def test_random_modulus_is_refused_by_lammps_with_a_reason():
     ch = RandomChain(n_ordered=5, n_random=100, prop="E", eps=0.5, n_realizations=1)
-    scene = ch.scene(0, 1e-7, 10)
     with pytest.raises(ScenarioError, match="64"):
-        scene.to_particles()
+        granlammps.run(ch.ensemble(1e-7, 10).member(0), "lammps")
 
 
-def test_scene_matches_batch_row_and_batched_run_equals_single_runs():
+def test_dt_is_the_shortest_head_on_contact_time_over_steps_per_contact():
+    """dt = min over every contact of every realization of the Hertz contact time at the impact speed / 30."""
+    ch = RandomChain(n_ordered=10, n_random=60, eps=0.9, n_realizations=3, seed=5)
+    b = ch.beads()
+    mu = contact.effective_mass(b["masses"][:, :-1], b["masses"][:, 1:])
+    t_c = contact.contact_duration(ch.stiffness(b), mu, ch.impact_velocity)
+    assert ch.dt(30) == pytest.approx(float(np.min(t_c)) / 30, rel=1e-14)
+    ens = ch.timed(1e-3, 30)
+    assert ens.dt == ch.dt(30) and ens.steps == int(np.ceil(1e-3 / ch.dt(30)))  # at least the duration
+
+
+def test_ensemble_row_equals_its_member_run_alone():
+    """Member k of the batch is realization k: its row of the batched run is the run of that member alone."""
     ch = RandomChain(n_ordered=10, n_random=30, eps=0.5, n_realizations=3, seed=4)
-    sysb = ch.system()
-    scene = ch.scene(1, 1e-7, 10)
-    np.testing.assert_allclose(scene.contact_stiffness, sysb.k[1], rtol=1e-14)
-    np.testing.assert_array_equal(scene.masses, sysb.masses[1])
-    two = [ch, RandomChain(n_ordered=10, n_random=30, eps=0.2, dist="normal", n_realizations=2, seed=4)]
-    big = batch(two)
-    dt = stable_dt(big, 1.0)
-    obs = Observables(every=50, peak_force=True)
-    out = rk4(big, dt, 1500, obs)
-    single = rk4(scene.to_system(), dt, 1500, obs)
-    np.testing.assert_allclose(out["peak_force"][slices(two)[0]][1], single["peak_force"][0], rtol=1e-12)
+    ens = ch.ensemble(ch.dt(30), 1500, (PeakForce(Every(1)),))
+    np.testing.assert_array_equal(ens.member(1).beads()["masses"][0], ch.beads()["masses"][1])
+    batch = granlammps.run(ens, "chain")
+    single = granlammps.run(ens.member(1), "chain")
+    assert batch["peak_force"].shape == (3, 40)
+    np.testing.assert_allclose(batch["peak_force"][1], single["peak_force"][0], rtol=1e-12)
 
 
 def test_energy_and_virial_of_a_random_batch():
     """RK4 at 30 steps per shortest contact conserves energy; dG/dt = 2T - (5/2)V (Hertz, free ends)."""
     ch = RandomChain(n_ordered=10, n_random=60, eps=0.9, n_realizations=2, seed=5)
-    s = ch.system()
-    dt = stable_dt(s, 1.0, 30)
-    out = rk4(s, dt, 6000, Observables(every=1, energy=True, virial=True))
+    out = granlammps.run(ch.ensemble(ch.dt(30), 6000, (Energy(Every(1)), Virial(Every(1)))), "chain")
     e = out["ke"] + out["pe"]
     assert np.max(np.abs(e - e[:, :1])) / e[0, 0] < 1e-5
     g_int = np.trapezoid(2 * out["ke"] - 2.5 * out["pe"], out["time"], axis=1)
     # trapezoidal integral of a smooth integrand at 30 samples per contact: O(dt^2) error, far below 1e-4
     np.testing.assert_allclose(out["virial"][:, -1] - out["virial"][:, 0], g_int, rtol=1e-4)
+
+
+def test_family_file_sizes_and_overrides():
+    """inputs/random-chain.toml: [sizes.<mode>], overridden by an experiment's plain keys and its mode table."""
+    q, f = family_size("quick"), family_size("full")
+    assert q["n_random"] < f["n_random"] and q["realizations"] < f["realizations"]
+    snap = family_size("full", "chain-snapshots")
+    assert snap["realizations"] == 1 and snap["n_random"] > f["n_random"] and snap["n_ordered"] == f["n_ordered"]
+    assert family_size("quick", "chain-random-crosscheck") == family_size("full", "chain-random-crosscheck")
+    assert family_settings("time")["steps_per_contact"] >= 10
+    (c,) = chains_for([(0.3, "normal")], "quick", 9, prop="E", experiment="chain-snapshots", velocity=2.0)
+    assert (c.n_ordered, c.n_random, c.n_realizations, c.seed, c.impact_velocity) == (q["n_ordered"], 300, 1, 9, 2.0)
+    assert c.key == "0.3N" and c.name == "random-E-0.3N"
+    with pytest.raises(ScenarioError, match="mode"):
+        family_size("huge")

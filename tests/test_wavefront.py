@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from granlammps.analysis.wavefront import Window, front, leading_peaks, speed_force_coefficient
+from granlammps.analysis.wavefront import front, leading_peaks, normalised, per_contact_force, speed_force_coefficient
+from granlammps.analysis.windows import Window
 from granlammps.errors import ScenarioError
 from granlammps.physics.materials import STEEL
 from granlammps.theory import planar
@@ -55,12 +56,36 @@ def test_coefficient_fit():
     assert c == pytest.approx(2.0, rel=1e-12) and p == pytest.approx(1 / 6, rel=1e-10)
 
 
+def test_per_contact_force_shares_the_pair_force():
+    lc = np.arange(12.0).reshape(2, 3, 2)  # (T, L, classes I and II)
+    f = per_contact_force(lc, 2)
+    assert f.shape == (2, 3)
+    assert np.allclose(f, (lc[..., 0] + lc[..., 1]) / 2)
+
+
+def test_normalised_units():
+    """(4.13): V_hat = V beta / R, F_hat = F / (K R^1.5)."""
+    s, R = STEEL, 5e-3
+    fr = front(*_synthetic_front(612.0, 137.0))
+    vh, fh = normalised(fr, s.E, s.nu, R, s.rho)
+    assert vh == pytest.approx(fr.speed * planar.time_scale(s.E, s.nu, R, s.rho) / R, rel=1e-14)
+    assert fh == pytest.approx(fr.amplitude / (planar.contact_stiffness(s.E, s.nu, R) * R**1.5), rel=1e-14)
+
+
+def _synthetic_front(V, amp, n=40, h=8.66e-3):
+    depth = np.arange(n) * h
+    t = np.arange(0, 1e-3, 5e-7)
+    return t, _pulses(t, 2e-5 + depth / V, np.full(n, amp)), depth
+
+
 def test_chain_speed_force_scaling():
     """1D Hertz chain (chain engine): V_hat = c F_hat^(1/6) with one c at two speeds a decade apart, c near B_hat."""
-    from granlammps.reproduce.plane_waves import chain_run, normalised
+    from granlammps import run
+    from granlammps.analysis.planar_runs import chain_run
 
-    runs = [chain_run(30, v, 2.5e-8, 20) for v in (0.1, 1.0)]
-    vf = np.array([normalised(r) for r in runs])
+    s, R = STEEL, 5e-3
+    runs = [chain_run(lambda sc: run(sc, "chain"), 30, v, 2.5e-8, 20, R) for v in (0.1, 1.0)]
+    vf = np.array([normalised(r.front, s.E, s.nu, R, s.rho) for r in runs])
     c, p = speed_force_coefficient(vf[:, 0], vf[:, 1])
     assert p == pytest.approx(1 / 6, rel=2e-3)
     assert vf[0, 0] / vf[0, 1] ** (1 / 6) == pytest.approx(vf[1, 0] / vf[1, 1] ** (1 / 6), rel=1e-3)
@@ -69,5 +94,4 @@ def test_chain_speed_force_scaling():
     assert runs[1].front.amplitude / runs[0].front.amplitude == pytest.approx(10**1.2, rel=0.01)
     for r in runs:
         assert r.energy_rel_drift < 1e-7 and r.momentum_rel_drift < 1e-12
-    s = STEEL
-    assert planar.velocity_hat(runs[1].front.speed, s.E, s.nu, 5e-3, s.rho) == pytest.approx(vf[1, 0])
+    assert planar.velocity_hat(runs[1].front.speed, s.E, s.nu, R, s.rho) == pytest.approx(vf[1, 0])

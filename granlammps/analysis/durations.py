@@ -10,7 +10,8 @@ The rule, in two steps:
   with :func:`grow_until_passed` as its ``needed`` rule);
 * a packing's LAMMPS run lasts ``DURATION_MARGIN`` times the time its
   equivalent chain's leading pulse needs to reach that contact
-  (:func:`passing_time`).
+  (:func:`passing_time`), and ``OBLIQUE_DURATION`` times that for an
+  oblique impact (:func:`granlammps.analysis.planar_runs.equivalent_duration`).
 
 :func:`chain_pass` takes the run as a callable (duration [s] -> Result), so
 analysis stays free of engines: the caller passes e.g.
@@ -32,6 +33,8 @@ GROWTH = 1.6
 MAX_EXTENSIONS = 5
 #: a packing's run lasts this many times its equivalent chain's passing time
 DURATION_MARGIN = 1.15
+#: an oblique impact's run lasts this many times the normal impact's (its front is slower)
+OBLIQUE_DURATION = 1.6
 
 
 def pulse_passed(history) -> bool:
@@ -41,8 +44,8 @@ def pulse_passed(history) -> bool:
 
 
 def grow_until_passed(contact: int, growth: float = GROWTH) -> Callable[[object, float], float | None]:
-    """``needed`` of :func:`~granlammps.analysis.runlength.extend_until_reached`: ``growth`` x longer until the pulse has passed chain contact
-    ``contact`` (column of the result's ``contact_force`` history)."""
+    """The ``needed`` rule of :func:`~granlammps.analysis.runlength.extend_until_reached`: ``growth`` x
+    longer until the pulse has passed chain contact ``contact`` (a column of ``contact_force``)."""
 
     def extend(res, duration: float) -> float | None:
         return None if pulse_passed(res["contact_force"][0][:, contact]) else duration * growth

@@ -16,9 +16,9 @@ measure them here:
   :mod:`granlammps.analysis.durations` on the 1D chain and on a packing's
   equivalent layer chain; they take the run as a callable
   ``run_chain(scene) -> Result`` (``lambda s: granlammps.run(s, "chain")``);
-* :func:`packing_front` and :class:`Run`: the leading pulse's front
-  (:mod:`granlammps.analysis.wavefront`) and the conservation drifts
-  (:mod:`granlammps.analysis.drift`) of a run.
+* :func:`packing_front`, :class:`Run` and :func:`hat`: the leading pulse's
+  front (:mod:`granlammps.analysis.wavefront`), the conservation drifts
+  (:mod:`granlammps.analysis.drift`) of a run, and the front in the units (4.13).
 
 SI units; layer 0 is the struck layer.
 """
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from granlammps.analysis.drift import drifts
-from granlammps.analysis.durations import chain_pass, passing_time
-from granlammps.analysis.wavefront import Front, front, per_contact_force
+from granlammps.analysis.durations import OBLIQUE_DURATION, chain_pass, passing_time
+from granlammps.analysis.wavefront import Front, front, normalised, per_contact_force
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import hexagonal_2d
 from granlammps.errors import require
@@ -107,6 +107,12 @@ class Run:
         return cls(fr, res, *drifts(res))
 
 
+def hat(r: Run, sz: dict) -> tuple[float, float]:
+    """(V_hat, F_hat) (4.13) of a run's front, for the spheres of the sizes ``sz`` (radius_m, material)."""
+    m = material(sz["material"])
+    return normalised(r.front, m.E, m.nu, sz["radius_m"], m.rho)
+
+
 def packing_front(res, packing) -> Front:
     """Front of a packing run recording every layer pair (``layer_contact_force``): the force of one
     contact between adjacent layers (per upper sphere / n_c) at depths l h [m]."""
@@ -123,10 +129,11 @@ def chain_run(run_chain, n: int, speed: float, dt: float, every: int, radius: fl
 
 
 def equivalent_duration(run_chain, packing, speed: float, dt: float, every: int, radius: float,
-                        mat: Material = STEEL) -> float:
-    """Duration [s] of a LAMMPS run of a planar impact at ``speed`` [m/s] on ``packing``: the normal impact's
-    equivalent layer chain, run by ``run_chain(scene) -> Result``, until its leading pulse has passed the fit
-    window, times the margin (:func:`granlammps.analysis.durations.passing_time`)."""
+                        mat: Material = STEEL, theta_deg: float = 90.0) -> float:
+    """Duration [s] of a LAMMPS run of a planar impact at ``speed`` [m/s], ``theta_deg`` on ``packing``: the
+    normal impact's equivalent layer chain, run by ``run_chain(scene) -> Result``, until its leading pulse has
+    passed the fit window, times the margin (:func:`granlammps.analysis.durations.passing_time`), times
+    ``OBLIQUE_DURATION`` if the impact is oblique."""
     _, fr = chain_pass(lambda d: run_chain(impact_scene(packing, speed, 90.0, d, dt, every, mat=mat)),
                        packing.n_layers, speed, 2 * radius)
-    return passing_time(fr)
+    return passing_time(fr) * (1.0 if theta_deg == 90.0 else OBLIQUE_DURATION)

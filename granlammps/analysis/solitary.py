@@ -2,28 +2,17 @@
 
 All functions work on :class:`~granlammps.results.Result` arrays (first
 realization) and bead positions x [m]; the fit window is a bead range
-[first, last] in which the wave has formed (away from the struck end and the
-far end).
+:class:`~granlammps.analysis.windows.Window` [first, last] in which the wave has
+formed (away from the struck end and the far end), usually
+``Window.solitary(n_beads)``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Window:
-    """Beads ``first``..``last`` (inclusive) where the wave is fully formed."""
-
-    first: int
-    last: int
-
-    @classmethod
-    def default(cls, n_beads: int) -> "Window":
-        """Skip 20 beads at the struck end (formation) and 20 % at the far end."""
-        first = min(20, n_beads // 4)
-        return cls(first, max(first + 2, int(0.8 * n_beads)))
+from granlammps.analysis import energetics
+from granlammps.analysis.windows import Window
+from granlammps.physics import contact
 
 
 def speed(x: np.ndarray, peak_time: np.ndarray, w: Window) -> float:
@@ -36,15 +25,6 @@ def speed(x: np.ndarray, peak_time: np.ndarray, w: Window) -> float:
 def amplitude(peak_force: np.ndarray, w: Window) -> float:
     """Mean peak force [N] over the window (total force (2.3) if given F_m per bead)."""
     return float(np.mean(peak_force[w.first : w.last + 1]))
-
-
-def energy_means(time: np.ndarray, ke: np.ndarray, pe: np.ndarray, t0: float, t1: float, c: float) -> tuple[float, float]:
-    """Time means of KE/C and PE/C over [t0, t1] (trapezoidal), C the impact energy [J]."""
-    sel = (time >= t0) & (time <= t1)
-    span = time[sel][-1] - time[sel][0]
-    ke_m = np.trapezoid(ke[sel], time[sel]) / span
-    pe_m = np.trapezoid(pe[sel], time[sel]) / span
-    return float(ke_m / c), float(pe_m / c)
 
 
 def width_beads(force_history: np.ndarray, time: np.ndarray, wave_speed: float, spacing: float) -> float:
@@ -67,14 +47,12 @@ def summary(scene, res, w: Window) -> dict:
     speed [m/s]; A = speed / F^{1/6} with either force; width in diameters; KE/PE time means
     over the impact energy between the peak times at the window's ends.
     """
-    from granlammps.physics import contact
-
     x = scene.positions
     spd = speed(x, res["peak_force_time"][0], w)
     f_contact = float(np.mean(res["contact_force"][0].max(axis=0)))
     f_total = amplitude(res["peak_force"][0], w)
     t0, t1 = res["peak_force_time"][0][[w.first, w.last]]
-    ke, pe = energy_means(res["time"], res["ke"][0], res["pe"][0], t0, t1, scene.impact_energy)
+    ke, pe = energetics.time_means(res["time"], res["ke"][0], res["pe"][0], scene.impact_energy, t0, t1)
     j = len(res["contact_index"]) // 2
     width = width_beads(res["contact_force"][0][:, j], res["time"], spd, 2 * scene.radii[0])
     a_theory = contact.nesterenko_A(scene.E[0], scene.nu[0], scene.radii[0], scene.densities[0])

@@ -9,19 +9,22 @@ generated contacts gives a chain of layers with mass M_l (the layer's total
 mass) and stiffness K_{l,l+s} = sum_c k_c cos(phi_c)^{5/2}: local contacts
 for s = 1, second-neighbour (nonlocal) contacts for s = 2 (the dimer chain
 of the square packing with intruders).  Everything is taken from the
-packing's own geometry, nothing is typed in.
+packing's own geometry, nothing is typed in.  The chain engine builds its
+system from an :class:`Equivalent` (granlammps.engines.chain.system).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from granlammps.physics import contact
-from granlammps.engines.chain.system import ChainSystem
-from granlammps.errors import require
 from granlammps.build.layers import LayerGeometry, layer_geometry
-from granlammps.scene.packing import PackingScene
+from granlammps.errors import require
+from granlammps.physics import contact
+
+if TYPE_CHECKING:
+    from granlammps.scene.packing import PackingScene
 
 
 @dataclass(frozen=True)
@@ -38,13 +41,8 @@ class Equivalent:
     v0: np.ndarray
     geometry: LayerGeometry
 
-    def system(self) -> ChainSystem:
-        """The chain engine's arrays."""
-        k2 = None if self.k_nonlocal is None else self.k_nonlocal[None]
-        return ChainSystem(masses=self.masses[None], k=self.k_local[None], delta0=0.0, v0=self.v0[None], k2=k2)
 
-
-def equivalent_chain(scene: PackingScene) -> Equivalent:
+def equivalent_chain(scene: "PackingScene") -> Equivalent:
     """Build the layer chain of ``scene`` (a laterally periodic packing) from its contacts."""
     pk = scene.packing
     geom = layer_geometry(pk)

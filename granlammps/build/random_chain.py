@@ -34,6 +34,7 @@ from granlammps.physics.materials import STEEL, Material
 from granlammps.physics.timestep import suggest_dt
 from granlammps.scene.chain import PROPERTIES, ChainRandomness, ChainScene
 from granlammps.scene.ensemble import Ensemble
+from granlammps.scene.files import bundled_path, read_toml
 
 #: Short distribution tags used in result keys such as "0.3U", "0.5N".
 DIST_TAG = {"uniform": "U", "normal": "N"}
@@ -184,8 +185,6 @@ def with_eps(chain: RandomChain, eps: float, dist: str | None = None, prop: str 
 # ------------------------------------------------------------------ sizes (inputs/random-chain.toml)
 @lru_cache(maxsize=None)
 def _family() -> dict:
-    from granlammps.scene.files import bundled_path, read_toml
-
     return read_toml(bundled_path(FAMILY))
 
 

@@ -6,7 +6,8 @@ in LAMMPS, or on the chain engine as its 1D equivalent (normal planar impact,
 layer l = bead l).  An :class:`~granlammps.scene.ensemble.Ensemble` runs all
 its members: as one batch on the chain engine, in turn in LAMMPS; the Result's
 leading axis is the member.  With ``store=DIR`` each member's result is written
-to DIR as soon as it is finished, and found there (not run again) on a rerun.
+to DIR as soon as it is finished, and found there (not run again) on a rerun of
+the same ensemble (same scene, members, seed, engine and package version).
 """
 from __future__ import annotations
 
@@ -59,7 +60,12 @@ def _run_one(scene, engine, workdir, comm, progress, integrator, kernel, count=1
 def _member_path(store, ens: Ensemble, engine: str, k: int) -> Path | None:
     if store is None:
         return None
-    return Path(store) / f"{ens.name}-{engine}-{ens.fingerprint()[:12]}-m{k:04d}.h5"
+    import hashlib
+
+    from granlammps import __version__
+
+    tag = hashlib.sha1(f"{__version__}|{engine}|{ens.fingerprint()}".encode()).hexdigest()[:12]
+    return Path(store) / f"{ens.name}-{engine}-{tag}-m{k:04d}.h5"
 
 
 def _shared(ens: Ensemble) -> set[str]:

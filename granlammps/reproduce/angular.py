@@ -12,11 +12,11 @@ import numpy as np
 
 from granlammps import run
 from granlammps.analysis import planar_runs
-from granlammps.analysis.planar_runs import (Run, equivalent_duration, oblique_packing, oblique_scene, packing_front,
-                                             sizes)
+from granlammps.analysis.planar_runs import (Run, equivalent_duration, hat, oblique_packing, oblique_scene,
+                                             packing_front, sizes)
 from granlammps.analysis.regimes import (ALPHA_ONSET, EQUAL_TOL, equal_from, initial_directions, shear_profile,
                                          shear_regimes)
-from granlammps.analysis.wavefront import normalised, speed_force_coefficient
+from granlammps.analysis.wavefront import speed_force_coefficient
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import hexagonal_2d
 from granlammps.physics.materials import material
@@ -25,8 +25,6 @@ from granlammps.reproduce import Context, Report, register
 
 #: sizes per mode (layers, dt and why, sampling, speeds, angles, shear-run length): inputs/angular.toml
 FAMILY = "angular"
-#: Oblique runs last this many times the normal-impact duration rule (the front is slower).
-OBLIQUE_DURATION = 1.6
 #: Pairs shown in Fig. 4.4 (thesis layers 1-2, 6-7, 11-12, 15-16).
 CONTACT_PAIRS = (0, 5, 10, 14)
 
@@ -38,12 +36,12 @@ def _chain(scene):
 def oblique(ctx: Context, sz: dict, theta: float, speed: float | None = None, velocities=False,
             duration=None) -> Run:
     """LAMMPS run (checkpointed) of hexagonal_2d at ``theta`` [deg]; every pair's contact forces
-    (+ layer velocities); ``duration`` [s] defaults to the normal-impact rule (x OBLIQUE_DURATION if oblique)."""
+    (+ layer velocities); ``duration`` [s] defaults to the rule of granlammps.analysis.durations."""
     speed = sz["impact_speed_m_per_s"] if speed is None else speed
     pk = oblique_packing(sz)
     if duration is None:
         duration = equivalent_duration(_chain, pk, speed, sz["dt_s"], sz["every"], sz["radius_m"],
-                                       material(sz["material"])) * (1.0 if theta == 90.0 else OBLIQUE_DURATION)
+                                       material(sz["material"]), theta)
     scene = oblique_scene(sz, theta, duration, speed, velocities)
     workdir = ctx.out / f"lammps-hex2d-{speed:g}-{theta:g}"
     res = ctx.cached(scene.name, lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir), key=scene.fingerprint())
@@ -55,18 +53,14 @@ def _drift_values(runs) -> dict:
             "momentum_rel_drift": max(r.momentum_rel_drift for r in runs)}
 
 
-def _hat(sz: dict, r: Run) -> tuple[float, float]:
-    m = material(sz["material"])
-    return normalised(r.front, m.E, m.nu, sz["radius_m"], m.rho)
-
-
 # --------------------------------------------------------------------------
 # experiments
 
 
 @register("angular-contacts")
 def angular_contacts(ctx: Context) -> Report:
-    shot = oblique(ctx, 60.0)
+    sz = sizes(FAMILY, ctx.mode)
+    shot = oblique(ctx, sz, 60.0)
     lc = shot.result["layer_contact_force"][0]
     pI, pII = lc[:, :, 0].max(axis=0), lc[:, :, 1].max(axis=0)
     last = len(pI) - 1 - max(3, len(pI) // 10)  # stop before the free far end
@@ -152,7 +146,7 @@ def angular_speed_force(ctx: Context) -> Report:
     coeff, vh, fh, runs, results = {}, {}, {}, [], {}
     for th in sz["thetas_speed_force_deg"]:
         rs = [oblique(ctx, sz, th, speed=v) for v in sz["speeds_m_per_s"]]
-        vf = np.array([_hat(sz, r) for r in rs])
+        vf = np.array([hat(r, sz) for r in rs])
         key = f"{th:g}"
         coeff[key] = speed_force_coefficient(vf[:, 0], vf[:, 1])[0]
         vh[key], fh[key] = vf[:, 0].tolist(), vf[:, 1].tolist()

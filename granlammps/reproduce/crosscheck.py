@@ -1,55 +1,57 @@
-"""``crosscheck-chain``: LAMMPS against the in-house RK4 solver on an ordered chain."""
+"""``crosscheck-chain``: LAMMPS against the in-house RK4 solver on an ordered chain.
+
+Sizes (beads, duration, dt and why, sampling interval): ``inputs/crosscheck-chain.toml``;
+both engines run the same scene.
+"""
 from __future__ import annotations
 
 import numpy as np
 
+from granlammps import run
 from granlammps.analysis import solitary
-from granlammps.engines import run
-from granlammps.physics.materials import STEEL
-from granlammps.observe.observables import Observables
+from granlammps.analysis.compare import max_rel_diff
+from granlammps.analysis.drift import energy_drift
+from granlammps.analysis.windows import Window
+from granlammps.observe import ParticleVelocity
+from granlammps.observe.observers import find
+from granlammps.observe import ContactForce, Energy, Every, PeakForce
+from granlammps.physics.materials import material
 from granlammps.plots import energy_error, new_figure, peak_force_profile, velocity_histories
 from granlammps.scene.chain import ChainScene
+from granlammps.scene.files import bundled_path, read_toml
 from granlammps.reproduce import Context, Report, register
 
-#: (beads, duration [s], dt [s]) per mode; the duration lets the wave (~670 m/s) pass the
-#: end of the analysis window (80 % of the chain) before it reaches the free end.  dt = 2.5e-8 s is t_contact/1200:
-#: velocity Verlet's energy error scales as dt^2 (7.5e-6 at 1e-7 s, 4.8e-7
-#: at 2.5e-8 s, measured), so this is the step at which LAMMPS conserves
-#: energy to better than 1e-6.
-SIZES = {"quick": (100, 1.4e-3, 2.5e-8), "full": (300, 4.2e-3, 1.25e-8)}
-SAMPLE_INTERVAL_S = 1e-6
+FAMILY = "crosscheck-chain"
 
 
-def ordered_chain_scene(n: int, duration: float, dt: float, velocity: float = 1.0) -> ChainScene:
-    """Ordered steel chain, R = 5 mm, bead 0 at ``velocity`` [m/s]; every 5th bead recorded."""
-    every = max(1, int(round(SAMPLE_INTERVAL_S / dt)))
-    w = solitary.Window.default(n)
-    obs = Observables(
-        every=every, peak_every=max(1, every // 10), velocity_beads=tuple(range(0, n, 5)),
-        contact_forces=tuple(range(w.first, w.last + 1, 5)), peak_force=True, energy=True,
-    )
-    return ChainScene.uniform(n, radius=5e-3, mat=STEEL, impact_velocity=velocity, duration=duration, dt=dt,
-                              observables=obs, name="ordered-steel-chain")
-
-
-def _drift(res) -> float:
-    e = res["ke"][0] + res["pe"][0]
-    return float(np.max(np.abs(e - e[0])) / e[0])
+def ordered_chain_scene(mode: str) -> ChainScene:
+    """The ordered chain of ``inputs/crosscheck-chain.toml`` in ``mode``; every 5th bead and every 5th
+    contact of the fit window recorded every sample interval, peak forces 10x as often, the energy."""
+    doc = read_toml(bundled_path(FAMILY))
+    sz = doc["sizes"][mode]
+    n, dt = sz["n_beads"], sz["dt_s"]
+    every = max(1, int(round(doc["sample_interval_s"] / dt)))
+    w, e = Window.solitary(n), Every(every)
+    obs = (ParticleVelocity(e, particles=range(0, n, 5)), ContactForce(e, contacts=range(w.first, w.last + 1, 5)),
+           Energy(e), PeakForce(Every(max(1, every // 10))))
+    return ChainScene.uniform(n, radius=doc["radius_m"], mat=material(doc["material"]),
+                              impact_velocity=doc["impact_velocity_m_per_s"], duration=sz["duration_s"], dt=dt,
+                              observers=obs, name="ordered-steel-chain")
 
 
 @register("crosscheck-chain")
 def crosscheck_chain(ctx: Context) -> Report:
-    n, duration, dt = SIZES[ctx.mode]
-    scene = ordered_chain_scene(n, duration, dt)
+    scene = ordered_chain_scene(ctx.mode)
+    n = scene.n
     chain = run(scene, "chain")
     lmp = run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps")
-    v_c, v_l = chain["velocity"][0], lmp["velocity"][0]
-    w = solitary.Window.default(n)
+    w = Window.solitary(n)
     wave = solitary.summary(scene, chain, w)
+    peak = slice(w.first, w.last + 1)
     values = {
-        "max_rel_velocity_diff": float(np.max(np.abs(v_l - v_c)) / np.max(np.abs(v_c))),
-        "energy_rel_drift_lammps": _drift(lmp),
-        "energy_rel_drift_chain": _drift(chain),
+        "max_rel_velocity_diff": max_rel_diff(lmp["velocity"][0], chain["velocity"][0]),
+        "energy_rel_drift_lammps": energy_drift(lmp),
+        "energy_rel_drift_chain": energy_drift(chain),
         "ke_mean_fraction": wave["ke_mean_fraction"],
         "pe_mean_fraction": wave["pe_mean_fraction"],
         "solitary_speed_m_per_s": wave["speed_m_per_s"],
@@ -57,15 +59,16 @@ def crosscheck_chain(ctx: Context) -> Report:
         "solitary_total_force_N": wave["F0_N"],
         "A_simulated": wave["A_simulated"],
         "A_theory": wave["A_theory"],
-        "max_rel_peak_force_diff": float(np.max(np.abs(lmp["peak_force"][0] - chain["peak_force"][0])[w.first:w.last + 1])
+        "max_rel_peak_force_diff": float(np.max(np.abs(lmp["peak_force"][0] - chain["peak_force"][0])[peak])
                                          / wave["F0_N"]),
-        "n_beads": n, "dt_s": dt, "recorded_beads": len(scene.observables.velocity_beads),
+        "n_beads": n, "dt_s": scene.dt, "recorded_beads": len(find(scene.observers, ParticleVelocity).particles),
         "lammps_ranks": lmp.provenance["ranks"],
     }
     thesis = {"ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "A": wave["A_theory"]}
     notes = [
         "solitary_force_N is the contact-force amplitude (Nesterenko's F_m); solitary_total_force_N is the total force (2.3)",
         f"fit window: beads {w.first}..{w.last}; energy means between the peak times at those beads",
+        f"sizes: inputs/crosscheck-chain.toml (dt = {scene.dt:g} s, explicit: see the file)",
     ]
     return Report(values=values, thesis=thesis, results={"chain": chain, "lammps": lmp},
                   figures={"crosscheck": _figure(scene, chain, lmp)}, engine="lammps+chain", notes=notes)
@@ -73,7 +76,7 @@ def crosscheck_chain(ctx: Context) -> Report:
 
 def _figure(scene, chain, lmp):
     fig, (ax1, ax2, ax3) = new_figure(3, 1, width=5.5)
-    beads = scene.observables.velocity_beads
+    beads = find(scene.observers, ParticleVelocity).particles
     pick = list(range(0, len(beads), max(1, len(beads) // 5)))
     velocity_histories(chain["time"], chain["velocity"][0][:, pick], lmp["velocity"][0][:, pick],
                        [beads[j] for j in pick], ax=ax1)

@@ -11,58 +11,33 @@ from dataclasses import replace
 
 import numpy as np
 
-from granlammps.analysis.wavefront import leading_peaks
-from granlammps.physics.contact import stiffness
-from granlammps.engines import run_chain_system, run_packing
+from granlammps import run
+from granlammps.analysis.compare import max_rel_diff, pulse_diffs
+from granlammps.analysis.drift import energy_drift
 from granlammps.build.equivalents import dimer_parameters, equivalent_chain
-from granlammps.observe.observables import Observables
-from granlammps.scene.packing import PackingScene
+from granlammps.observe import LayerVelocity
+from granlammps.observe.observers import find
+from granlammps.physics.contact import stiffness
 from granlammps.plots import new_figure
-from granlammps.scene.chain import bundled_scene
+from granlammps.scene.files import bundled_scene
+from granlammps.scene.packing import PackingScene
 from granlammps.reproduce import Context, Report, register
 
-#: Scene files (inputs/plane-equivalence-<packing>.<mode>.toml) hold sizes, dt and observables.
+#: Scene files (inputs/plane-equivalence-<packing>.<mode>.toml) hold sizes, dt and observers.
 PACKINGS = ("hex2d", "fcc", "hcp", "bcc")
+
+
+def _layers(scene: PackingScene) -> tuple[int, ...]:
+    return find(scene.observers, LayerVelocity).layers
 
 
 def _compare(ctx: Context, scene: PackingScene, workdir):
     """Run LAMMPS (checkpointed) and the equivalent chain; return (t, v_lammps, v_chain, results, equivalent)."""
-    layers = scene.observables.layer_velocities
-    eq = equivalent_chain(scene)
-    lmp = ctx.cached(f"{scene.name}-lammps", lambda: run_packing(scene, comm=ctx.comm, workdir=workdir),
+    lmp = ctx.cached(f"{scene.name}-lammps", lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir),
                      key=scene.fingerprint())
-    chain = run_chain_system(eq.system(), scene.dt, scene.steps,
-                             Observables(every=scene.observables.every, velocity_beads=layers, energy=True),
-                             f"{scene.name}-equivalent-chain")
+    chain = run(scene, "chain")
     v_l = lmp["layer_velocity"][0] @ scene.packing.propagation
-    return lmp["time"], v_l, chain["velocity"][0], {"lammps": lmp, "chain": chain}, eq
-
-
-def _rel(v_l, v_c) -> float:
-    return float(np.max(np.abs(v_l - v_c)) / np.max(np.abs(v_c)))
-
-
-def _pulse_diffs(t, v_l, v_c, layers) -> tuple[float, float]:
-    """(relative speed difference, max relative peak difference) of the leading pulse, LAMMPS vs chain.
-
-    The velocity difference grows with depth because a small speed offset shifts the
-    arrival times; these two numbers do not.  Layers used: from the third recorded one
-    (the wave has formed) to the last whose pulse is complete (peak above half the
-    impact-layer maximum, before the end of the run).
-    """
-    tl, pl = leading_peaks(t, v_l)
-    tc, pc = leading_peaks(t, v_c)
-    depth = np.asarray(layers, float)
-    use = (np.arange(len(layers)) >= 2) & (pc > 0.5 * pc[2:].max()) & (tc < 0.95 * t[-1])
-    if use.sum() < 2:
-        return float("nan"), float("nan")
-    s_l, s_c = np.polyfit(tl[use], depth[use], 1)[0], np.polyfit(tc[use], depth[use], 1)[0]
-    return float(s_l / s_c - 1.0), float(np.max(np.abs(pl[use] / pc[use] - 1.0)))
-
-
-def _drift(res) -> float:
-    e = res["ke"][0] + res["pe"][0]
-    return float(np.max(np.abs(e - e[0])) / e[0])
+    return lmp["time"], v_l, chain["velocity"][0], {"lammps": lmp, "chain": chain}, equivalent_chain(scene)
 
 
 def _plot(ax, t, v_l, v_c, layers, title, pick):
@@ -85,14 +60,15 @@ def plane_equivalence(ctx: Context) -> Report:
         scene = bundled_scene(f"plane-equivalence-{name}.{ctx.mode}")
         t, v_l, v_c, res, eq = _compare(ctx, scene, ctx.out / f"lammps-{name}")
         g = eq.geometry
-        speed_diff, peak_diff = _pulse_diffs(t, v_l, v_c, scene.observables.layer_velocities)
-        for key, val in (("max_rel_diff", _rel(v_l, v_c)), ("speed_rel_diff", speed_diff),
+        speed_diff, peak_diff = pulse_diffs(t, v_l, v_c, _layers(scene))
+        for key, val in (("max_rel_diff", max_rel_diff(v_l, v_c)), ("speed_rel_diff", speed_diff),
                          ("peak_rel_diff", peak_diff), ("n_c", g.n_c), ("h_over_2R", g.h_bar), ("f", g.f),
-                         ("energy_rel_drift", _drift(res["lammps"])), ("spheres", scene.packing.n)):
+                         ("energy_rel_drift", energy_drift(res["lammps"])), ("spheres", scene.packing.n)):
             values[key][name] = val
         results.update({f"{name}-{k}": r for k, r in res.items()})
-        fig_data[name] = (t, v_l, v_c, scene.observables.layer_velocities)
-    values["bcc_diff_at_0p1_m_per_s"], values["bcc_diff_exponent"] = _amplitude_scaling(ctx, values["max_rel_diff"]["bcc"])
+        fig_data[name] = (t, v_l, v_c, _layers(scene))
+    bcc_slow = _amplitude_scaling(ctx, values["max_rel_diff"]["bcc"])
+    values["bcc_diff_at_0p1_m_per_s"], values["bcc_diff_exponent"] = bcc_slow
     fig, axes = new_figure(2, 2, width=5.5)
     for ax, (name, (t, v_l, v_c, layers)) in zip(axes, fig_data.items()):
         _plot(ax, t, v_l, v_c, layers, f"{name}: n_c = {values['n_c'][name]}, f = {values['f'][name]:.4f}",
@@ -116,17 +92,17 @@ def plane_equivalence(ctx: Context) -> Report:
 def _amplitude_scaling(ctx: Context, diff_at_1: float) -> tuple[float, float]:
     """BCC at 0.1 m/s: (max_rel_diff, exponent p of diff ~ v^p between 0.1 and 1 m/s)."""
     scene = bundled_scene(f"plane-equivalence-bcc.{ctx.mode}")
-    slow = PackingScene(packing=scene.packing, impact=replace(scene.impact, speed=0.1), dt=scene.dt,
-                        steps=int(round(scene.steps * 10**0.2)), observables=scene.observables, name="bcc-slow")
+    slow = replace(scene, impact=replace(scene.impact, speed=0.1), steps=int(round(scene.steps * 10**0.2)),
+                   name="bcc-slow")
     _, v_l, v_c, _, _ = _compare(ctx, slow, ctx.out / "lammps-bcc-slow")
-    diff = _rel(v_l, v_c)
+    diff = max_rel_diff(v_l, v_c)
     return diff, float(np.log10(diff_at_1 / diff))
 
 
 @register("dimer-equivalence")
 def dimer_equivalence(ctx: Context) -> Report:
     scene = bundled_scene(f"dimer-equivalence.{ctx.mode}")
-    pk, layers = scene.packing, scene.observables.layer_velocities
+    pk, layers = scene.packing, _layers(scene)
     t, v_l, v_c, res, eq = _compare(ctx, scene, ctx.out / "lammps")
     eps, alpha = dimer_parameters(eq)
     big, small = scene.materials
@@ -137,9 +113,10 @@ def dimer_equivalence(ctx: Context) -> Report:
     e = small.E / big.E
     ratio_34 = (2 * e / (1 + e)) * np.sqrt(np.sqrt(2) * (np.sqrt(2) - 1))  # (3.4)
     values = {
-        "epsilon": eps, "alpha": alpha, "max_rel_diff": _rel(v_l, v_c),
-        "max_rel_diff_heavy": _rel(v_l[:, 0], v_c[:, 0]), "max_rel_diff_light": _rel(v_l[:, 1], v_c[:, 1]),
-        "energy_rel_drift": _drift(res["lammps"]), "layers": pk.n_layers, "spheres": pk.n,
+        "epsilon": eps, "alpha": alpha, "max_rel_diff": max_rel_diff(v_l, v_c),
+        "max_rel_diff_heavy": max_rel_diff(v_l[:, 0], v_c[:, 0]),
+        "max_rel_diff_light": max_rel_diff(v_l[:, 1], v_c[:, 1]),
+        "energy_rel_drift": energy_drift(res["lammps"]), "layers": pk.n_layers, "spheres": pk.n,
         "k_sb_over_k_bb": float(k2 / k1),
     }
     thesis = {"epsilon": float((r_s / r_b) ** 3 * small.rho / big.rho), "alpha": float(2 ** -0.25 * ratio_34), "k_sb_over_k_bb": float(ratio_34)}

@@ -19,8 +19,8 @@ import numpy as np
 
 from granlammps import run
 from granlammps.analysis import planar_runs
-from granlammps.analysis.planar_runs import Run, equivalent_duration, impact_scene, packing_front, sizes
-from granlammps.analysis.wavefront import normalised, speed_force_coefficient
+from granlammps.analysis.planar_runs import Run, equivalent_duration, hat, impact_scene, packing_front, sizes
+from granlammps.analysis.wavefront import speed_force_coefficient
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import bcc, fcc, hcp, hexagonal_2d
 from granlammps.physics.materials import material
@@ -53,11 +53,6 @@ def packing_run(ctx: Context, sz: dict, name: str, packing, speed: float) -> Run
     return Run.of(packing_front(res, packing), res)
 
 
-def _hat(sz: dict, r: Run) -> tuple[float, float]:
-    m = material(sz["material"])
-    return normalised(r.front, m.E, m.nu, sz["radius_m"], m.rho)
-
-
 def sweep(ctx: Context, sz: dict) -> dict:
     """All runs of the normal-impact study: {packing: {"runs": [Run], "n_c", "h_bar"}}."""
     speeds = sz["speeds_m_per_s"]
@@ -78,7 +73,7 @@ def summarise(data: dict, sz: dict) -> tuple[dict, dict]:
                          "amplitude_spread_in_window")}
     spread = []
     for name, d in data.items():
-        vf = np.array([_hat(sz, r) for r in d["runs"]])
+        vf = np.array([hat(r, sz) for r in d["runs"]])
         c, p = speed_force_coefficient(vf[:, 0], vf[:, 1])
         factor = float(planar.speed_factor(d["n_c"], d["h_bar"]))
         spread.extend(vf[:, 0] / factor / (b * vf[:, 1] ** (1 / 6)) - 1.0)

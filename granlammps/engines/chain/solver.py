@@ -111,28 +111,3 @@ def _progress(steps: int, progress, integrator: str):
 
     return tqdm(total=steps, unit="step", desc=f"chain {integrator}", disable=None if progress is None else False)
 
-
-def _legacy(system: ChainSystem, dt: float, steps: int, observables, integrator: str, progress, kernel) -> dict:
-    """Transition shim: a legacy ``Observables`` run through :func:`integrate` (arrays as before, "time" included)."""
-    from dataclasses import asdict
-
-    from granlammps.engines.chain.recorder import span_of
-    from granlammps.observe.observers import from_legacy_table, validate_all
-
-    require(not observables.peak_refine, "observables.peak_refine", "false for the chain engine, which tracks "
-            "peaks inside its loop cheaply: use peak_every = 1 there")
-    table = {k: val for k, val in asdict(observables).items() if k != "peak_refine"}
-    obs = validate_all(from_legacy_table(table), span_of(system, dt, steps))
-    out = integrate(system, dt, steps, obs, integrator=integrator, kernel=kernel, progress=progress)
-    out.setdefault("time", np.arange(steps // observables.every + 1) * observables.every * dt)
-    return out
-
-
-def rk4(system: ChainSystem, dt: float, steps: int, observables, progress=None, kernel: str = "auto") -> dict:
-    """Deprecated (transition only, goes with ``Observables``): :func:`integrate` with ``integrator="rk4"``."""
-    return _legacy(system, dt, steps, observables, "rk4", progress, kernel)
-
-
-def verlet(system: ChainSystem, dt: float, steps: int, observables, progress=None, kernel: str = "auto") -> dict:
-    """Deprecated (transition only, goes with ``Observables``): :func:`integrate` with ``integrator="verlet"``."""
-    return _legacy(system, dt, steps, observables, "verlet", progress, kernel)

@@ -1,0 +1,76 @@
+"""What the chapter-2 reproductions report from decay fits (granlammps.analysis.decay_rates, analysis.values)."""
+import math
+
+import numpy as np
+import pytest
+
+from granlammps.analysis import decay
+from granlammps.analysis.decay_rates import (alpha, eps_c, fit_profiles, fits_dict, mean_beta, resolved_regime2,
+                                             short_window_note, transition_bead)
+from granlammps.analysis.values import json_safe
+
+
+def _fit(**kw):
+    base = dict(alpha=1.0, F01=1.0, beta=0.8, F02=0.1, x_start=0.05, x_break=1.0, x_end=3.0, x0=1.2,
+                regime2=True, window_fraction=1.0)
+    base.update(kw)
+    return decay.DecayFit(**base)
+
+
+def test_transition_bead_is_null_unless_resolved():
+    R = 5e-3
+    assert transition_bead(_fit(), R) == int(1.2 / (2 * R)) + 1
+    assert transition_bead(_fit(x_break=2.5), R) is None  # regime II < half the window
+    assert transition_bead(_fit(regime2=False), R) is None
+    assert transition_bead(_fit(x0=4.3), R) is None  # crossing beyond the data
+    assert transition_bead(_fit(x0=float("nan")), R) is None
+    assert transition_bead(_fit(window_fraction=0.5), R) is None
+    assert transition_bead(None, R) is None
+
+
+def test_alpha_is_withheld_for_short_windows_and_zero_without_randomness():
+    assert alpha(_fit()) == 1.0
+    assert math.isnan(alpha(_fit(window_fraction=0.5)))
+    assert alpha(None) == 0.0
+
+
+def test_mean_beta_over_resolved_regime_two_only():
+    fits = [_fit(beta=0.6), _fit(beta=1.0), _fit(beta=9.0, x_break=2.5), _fit(beta=9.0, regime2=False), None]
+    assert [resolved_regime2(f) for f in fits] == [True, True, False, False, False]
+    assert mean_beta(fits) == pytest.approx(0.8, rel=1e-15)
+    assert math.isnan(mean_beta([None, _fit(regime2=False)]))
+
+
+def test_eps_c_of_a_quadratic_meeting_a_plateau():
+    """alpha = c eps^2 up to the plateau P: eps_c = sqrt(P / c) exactly."""
+    c, P = 4.0, 1.0
+    eps = np.array([0.0, 0.1, 0.2, 0.3, 0.6, 0.7, 0.8, 0.9])
+    a = np.minimum(c * eps**2, P)
+    assert eps_c(eps, a) == pytest.approx(np.sqrt(P / c), rel=1e-12)
+    # a withheld (NaN) alpha does not enter
+    assert eps_c(eps, np.where(eps == 0.7, np.nan, a)) == pytest.approx(np.sqrt(P / c), rel=1e-12)
+
+
+def test_profiles_notes_and_dicts():
+    """Profiles are normalised by their ordered part; the note names cases with short windows."""
+    n_ord, N = 40, 300
+    x = (np.arange(N) - n_ord + 0.5) * 0.01
+    prof = np.exp(-0.5 * np.maximum(x, 0))
+    peaks = np.stack([3.0 * prof, 3.0 * prof])
+    full = fit_profiles("0.3U", "mass-0.3U", x, peaks, peaks**(5 / 3), n_ord)
+    assert full.F0 == pytest.approx(3.0) and full.force[0] == pytest.approx(1.0)
+    assert full.fit_F.alpha == pytest.approx(0.5, rel=1e-9) and full.fit_K.alpha == pytest.approx(5 / 6, rel=1e-9)
+    cut = peaks.copy()
+    cut[:, 150:] = 0.0
+    short = fit_profiles("0.5U", "E-0.5U", x, cut, cut, n_ord)
+    ordered = fit_profiles("0U", "mass-0U", x, peaks, peaks, n_ord, fit=False)
+    assert ordered.fit_F is None and short_window_note([full, ordered]) == []
+    (note,) = short_window_note([full, short, ordered])
+    assert "E-0.5U" in note and "mass-0.3U" not in note
+    d = fits_dict([full, ordered])
+    assert d["0U"] == {"F": None, "K": None} and d["0.3U"]["F"]["complete"]
+
+
+def test_json_safe_replaces_non_finite_floats():
+    assert json_safe({"a": [float("nan"), 1.0], "b": (np.float64(np.inf), 2), "c": None}) == \
+        {"a": [None, 1.0], "b": [None, 2], "c": None}
