@@ -12,7 +12,7 @@ sampling a running peak every k steps is measured by sampling_error().
 
 * chain: ``granlammps.run(scene, "chain", integrator="rk4" | "verlet")`` (compiled kernels),
   histories every SAMPLE_S.
-* lammps: the package's deck (granlammps.engines.lammps.deck.render_deck) plus, in
+* lammps: the package's deck (as granlammps.run writes it) plus, in
   place of the Python runner's stops, in-engine reductions stored by
   ``fix vector``: prefix sums of f_x give the contact forces
   (F_{b,b+1} = -sum_{j<=b} f_x,j), ``compute ke`` the kinetic energy and
@@ -21,21 +21,24 @@ sampling a running peak every k steps is measured by sampling_error().
 * dop853: scipy.integrate.solve_ivp(method="DOP853") on the same equations
   with the compiled force, dense output at the sample times.
 
-The LAMMPS and DOP853 paths are not runs of an engine but the bare tools on
-the engine's inputs, so they read engine internals (the deck, the chain's
-arrays and force kernel); every run of an engine goes through granlammps.run.
+The LAMMPS path takes the package's deck from a one-step ``granlammps.run`` in
+its folder and runs it, with the in-engine reductions, through the bare
+``lammps`` module; DOP853 has its own compiled right-hand side (the chain's
+force law, in the order of the chain engine's kernel).  Every run of an engine
+goes through granlammps.run; nothing here imports engine internals.
 """
 from __future__ import annotations
 
+import math
+import re
 import time
 from dataclasses import replace
 
 import numpy as np
+from numba import njit
 
 import granlammps
 from granlammps.build.randomness import random_factors, realization_rngs
-from granlammps.engines.chain.kernels import _accel
-from granlammps.engines.chain.system import system_of
 from granlammps.observe import ContactForce, Energy, Every, PeakForce
 from granlammps.physics.materials import STEEL
 from granlammps.scene.chain import ChainScene
@@ -109,19 +112,25 @@ def run_chain(scene, duration, probes, far, dt, kernel="numba", scheme="rk4"):
     return wall, functionals(out["time"], tot, out["ke"][0] + out["pe"][0]), steps
 
 
-def run_lammps(scene, duration, probes, far, dt, workdir):
-    from granlammps.engines.lammps.deck import render_deck, write_inputs
-    from granlammps.engines.lammps.runner import load_lammps
+def lammps_setup(scene, dt, steps, workdir) -> str:
+    """The package's LAMMPS deck of ``scene`` without its run line (data file left in ``workdir``), written by
+    a one-step ``granlammps.run`` there; its thermo interval set to ``steps``."""
+    res = granlammps.run(replace(scene, dt=dt, steps=1, observers=()), "lammps", workdir=workdir)
+    setup, sep, _ = (workdir / res.provenance["deck"]).read_text().rpartition("\nrun ")
+    assert sep, "the deck ends with its run line"
+    return re.sub(r"(?m)^(thermo\s+)1$", lambda m: f"{m.group(1)}{steps}", setup) + "\n"
 
-    MPI, lammps_mod = load_lammps()
+
+def run_lammps(scene, duration, probes, far, dt, workdir):
     import contextlib
+
+    import lammps as lammps_mod
+    from mpi4py import MPI
 
     every = int(round(SAMPLE_S / dt))
     steps = int(round(duration / dt))
-    from granlammps.engines.lammps.particles import particles_of
-
-    p = particles_of(scene)
-    deck = render_deck(p, (), dt, steps, "wp", "work-precision")
+    workdir.mkdir(parents=True, exist_ok=True)
+    setup = lammps_setup(scene, dt, steps, workdir)
     beads, contacts = _contacts(probes, far)
     lines = []
     for c in contacts:  # F_{c,c+1} = -sum_{j<=c} f_x,j ; bead index j has atom id j+1
@@ -137,12 +146,10 @@ def run_lammps(scene, duration, probes, far, dt, workdir):
     ]
     lines += [f"variable        S{c} equal c_s{c}" for c in contacts]  # all equal-style: fix vector wants one kind
     lines += ["fix             fv all vector " + f"{every} " + " ".join(f"v_S{c}" for c in contacts) + " v_K v_SF v_W"]
-    workdir.mkdir(parents=True, exist_ok=True)
-    write_inputs(p, deck, workdir, "work-precision")
     with contextlib.chdir(workdir):
         lmp = lammps_mod.lammps(comm=MPI.COMM_SELF, cmdargs=["-log", "none", "-screen", "none", "-nocite"])
         try:
-            lmp.commands_string(deck.setup + "\n".join(lines) + "\n")
+            lmp.commands_string(setup + "\n".join(lines) + "\n")
             t0 = time.perf_counter()  # includes the setup of the run (~ms), as in any LAMMPS run
             lmp.command(f"run {steps} post no")
             wall = time.perf_counter() - t0
@@ -162,22 +169,39 @@ def run_lammps(scene, duration, probes, far, dt, workdir):
     return wall, functionals(t, tot, ke + pe), steps
 
 
+@njit(cache=True)
+def _hertz_accel(u, k, d0, inv_m, f, acc):
+    """acc = a(u) of a free Hertz chain, contact forces in f (the chain engine's order of operations)."""
+    n = u.shape[0]
+    for c in range(n - 1):
+        d = u[c] - u[c + 1] + d0[c]
+        d = d if d > 0.0 else 0.0
+        f[c] = math.sqrt(d) * d * k[c]
+    acc[0] = -f[0]
+    for i in range(1, n - 1):
+        acc[i] = f[i - 1] - f[i]
+    acc[n - 1] = f[n - 2]
+    for i in range(n):
+        acc[i] *= inv_m[i]
+
+
 def run_dop853(scene, duration, probes, far, rtol):
     from scipy.integrate import solve_ivp
 
-    s = system_of(scene)
     n = scene.n
-    m, k, d0 = s.masses[0], s.k[0], s.delta0[0]
+    m, k = scene.masses, scene.contact_stiffness
+    d0 = np.broadcast_to(scene.precompression - scene.gaps, (n - 1,)).astype(float)
     inv_m = 1.0 / m
     f = np.empty(n - 1)
-    dummy = np.zeros(1)
     acc = np.empty(n)
 
     def rhs(_t, y):
-        _accel(y[:n], k, d0, False, dummy, dummy, 0.0, inv_m, f, dummy, acc)
+        _hertz_accel(y[:n], k, d0, inv_m, f, acc)
         return np.concatenate([y[n:], acc])
 
-    y0 = np.concatenate([np.zeros(n), s.v0[0]])
+    v0 = np.zeros(n)
+    v0[0] = scene.impact_velocity
+    y0 = np.concatenate([np.zeros(n), v0])
     t_eval = np.arange(0.0, duration * (1 + 1e-12), SAMPLE_S)
     rhs(0.0, y0)
     t0 = time.perf_counter()

@@ -4,20 +4,20 @@
 
 Each case is a ChainScene (SI) run through ``granlammps.run``, its dt taken from
 granlammps.physics.timestep.suggest_dt and checked by check_dt, with the energy
-recorded (the two dimer cases have second-neighbour contacts, which no scene
-describes yet: they are ChainSystems integrated by the chain engine directly);
-a second attempt with the thesis' dt = 1e-7 s shows whether a fixed dt would
+recorded; a second attempt with the thesis' dt = 1e-7 s shows whether a fixed dt would
 have been refused (above the stability limit), warned about (above the
 accuracy fraction) or accepted.  Cases:
 
-* dimer-eps0.001:  nonlocal dimer chain (5.4), eps = m2/m1 = 0.001, alpha = 0.6436
-* dimer-alpha1.28: alpha = 1.28 (alpha_max ~ 1.287), eps = 0.07107
 * ptfe-steel:      alternating steel / PTFE beads (soft, light against hard, heavy)
 * impact-10, impact-100: ordered steel chain struck at 10 and 100 m/s
 * mass-eps0.99:    uniform random mass, eps = 0.99 (masses down to 1 % of m0)
 * ordered-1e6:     ordered chain, 1e6 RK4 steps (1e5 in --quick)
 * precompressed-1e6: the same, precompressed (delta0 = 1 um) and held by end loads
 * eps-1.0, dt-above-limit: refused inputs (the message names the limit)
+
+* dimer-eps0.001:  nonlocal dimer chain (5.4), eps = m2/m1 = 0.001, alpha = 0.6436
+* dimer-alpha1.28: alpha = 1.28 (alpha_max ~ 1.287), eps = 0.07107
+  (ChainScene with given stiffness tables: in-line alpha K1, heavy-heavy second neighbours K1)
 
 Writes out/stability.json: a list of {case, outcome, energy_rel_drift, dt, steps, ...}.
 """
@@ -35,9 +35,6 @@ import numpy as np
 import granlammps
 from granlammps.analysis.drift import energy_drift
 from granlammps.build.randomness import random_factors, realization_rngs
-from granlammps.engines.chain.solver import integrate
-from granlammps.engines.chain.system import ChainSystem
-from granlammps.engines.chain.table import contact_table
 from granlammps.errors import ScenarioError
 from granlammps.observe import Energy, Every
 from granlammps.physics import contact, timestep
@@ -48,7 +45,7 @@ R = 5e-3
 THESIS_DT = 1e-7
 
 
-def dimer(n: int, eps: float, alpha: float, v0: float = 1.0) -> ChainSystem:
+def dimer(n: int, eps: float, alpha: float, v0: float = 1.0) -> ChainScene:
     """Nonlocal dimer chain (5.4) in SI: heavy steel beads (even), light beads of mass eps*m1 (odd).
 
     Heavy-heavy (i, i+2) contacts have the steel Hertz constant K1; every
@@ -58,13 +55,12 @@ def dimer(n: int, eps: float, alpha: float, v0: float = 1.0) -> ChainSystem:
     k1 = float(contact.stiffness(STEEL.E, STEEL.nu, R, STEEL.E, STEEL.nu, R))
     masses = np.where(np.arange(n) % 2 == 0, m1, eps * m1)
     k2 = np.where(np.arange(n - 2) % 2 == 0, k1, 0.0)  # only heavy-heavy second neighbours touch
-    v = np.zeros(n)
-    v[0] = v0
-    return ChainSystem(masses=masses, k=alpha * k1, delta0=0.0, v0=v, k2=k2, delta0_2=0.0)
+    return ChainScene(radii=np.full(n, R), masses=masses, E=STEEL.E, nu=STEEL.nu, impact_velocity=v0, dt=1.0,
+                      steps=1, stiffness=np.full(n - 1, alpha * k1), stiffness2=k2, name=f"dimer-{eps:g}-{alpha:g}")
 
 
 def cases(quick: bool):
-    """(name, ChainScene or ChainSystem, duration [s], note)."""
+    """(name, ChainScene, duration [s], note)."""
     out = [
         ("dimer-eps0.001", dimer(100, 0.001, 0.6436), 1.0e-3, "tiny intruders: light beads 1000x lighter"),
         ("dimer-alpha1.28", dimer(100, 0.07107, 1.28), 1.0e-3, "alpha near alpha_max = 1.287"),
@@ -106,25 +102,16 @@ def attempt(system, dt) -> tuple[str, str]:
     return ("warned", msgs[0]) if msgs else ("accepted", "")
 
 
-def _table(case):
-    """What the dt rule reads: the scene itself, or the table of a hand-made ChainSystem."""
-    return contact_table(case) if isinstance(case, ChainSystem) else case
+def _run(scene, dt: float, steps: int, observers) -> dict:
+    return granlammps.run(replace(scene, dt=dt, steps=steps, observers=observers), "chain").arrays
 
 
-def _run(case, dt: float, steps: int, observers) -> dict:
-    """A scene through granlammps.run; a ChainSystem (no scene describes it) on the chain engine itself."""
-    if isinstance(case, ChainSystem):
-        return integrate(case, dt, steps, observers)
-    return granlammps.run(replace(case, dt=dt, steps=steps, observers=observers), "chain").arrays
-
-
-def run_case(name, case, duration, note):
-    system = _table(case)
+def run_case(name, system, duration, note):
     dt = timestep.suggest_dt(system)
     timestep.check_dt(system, dt)
     steps = max(1, int(round(duration / dt)))
     t0 = time.perf_counter()
-    res = _run(case, dt, steps, (Energy(Every(max(1, steps // 2000))),))
+    res = _run(system, dt, steps, (Energy(Every(max(1, steps // 2000))),))
     wall = time.perf_counter() - t0
     e = res["ke"][0] + res["pe"][0]
     finite = bool(np.all(np.isfinite(e)))

@@ -8,6 +8,7 @@ import pytest
 
 from granlammps import run
 from granlammps.engines.chain.solver import integrate
+from granlammps.engines.chain.system import ChainSystem
 from granlammps.engines.chain.table import contact_table
 from granlammps.errors import ScenarioError
 from granlammps.observe import AtEnd, ContactForce, Energy, Every, ParticleVelocity, Snapshot
@@ -115,18 +116,38 @@ def test_energy_drift_at_the_suggested_dt_is_independent_of_impact_speed():
     assert drifts[1] == pytest.approx(drifts[0], rel=1e-4)
 
 
+def _dimer(n: int, eps: float, alpha: float, v0: float = 1.0) -> ChainSystem:
+    """Nonlocal dimer chain (5.4) in SI: heavy steel beads (even), light beads of mass eps*m1 (odd).
+
+    Heavy-heavy (i, i+2) contacts have the steel Hertz constant K; every
+    in-line (heavy-light) contact has alpha*K, so that (5.4) holds with this alpha.
+    """
+    masses = np.where(np.arange(n) % 2 == 0, M, eps * M)
+    k2 = np.where(np.arange(n - 2) % 2 == 0, K, 0.0)  # only heavy-heavy second neighbours touch
+    v = np.zeros(n)
+    v[0] = v0
+    return ChainSystem(masses=masses, k=alpha * K, delta0=0.0, v0=v, k2=k2, delta0_2=0.0)
+
+
+def _dimer_scene(n: int, eps: float, alpha: float) -> ChainScene:
+    """The same dimer chain as a scene with given stiffness tables (the chain engine's model chains)."""
+    s = _dimer(n, eps, alpha)
+    return ChainScene(radii=np.full(n, 5e-3), masses=s.masses[0], E=STEEL.E, nu=STEEL.nu, impact_velocity=1.0,
+                      dt=1.0, steps=1, stiffness=s.k[0], stiffness2=s.k2[0])
+
+
 def test_tiny_intruder_dimer_runs_stably_at_its_suggested_dt():
     # eps = m2/m1 = 0.001 nonlocal dimer (SPEC.md §5): the light beads set dt (~50x below the ordered chain's)
-    import importlib.util
-    from pathlib import Path
-
-    spec = importlib.util.spec_from_file_location("stability", Path(__file__).parents[1] / "benchmarks" / "stability.py")
-    stability = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(stability)
-    system = stability.dimer(30, 0.001, 0.6436)  # second-neighbour contacts: no scene describes it yet
-    dt = timestep.suggest_dt(contact_table(system))
+    scene = _dimer_scene(30, 0.001, 0.6436)
+    system = _dimer(30, 0.001, 0.6436)
+    dt = timestep.suggest_dt(scene)
+    assert dt == timestep.suggest_dt(contact_table(system))  # the scene describes exactly this system
     ordered = suggest_dt(ChainScene.uniform(30, duration=1e-3))
     assert dt < ordered / 10
-    out = integrate(system, dt, 5000, (Energy(Every(50)),))
+    scene = scene.with_duration(5000 * dt, dt)
+    out = run(replace(scene, observers=(Energy(Every(50)),)), "chain")
+    assert np.array_equal(out["ke"], integrate(system, dt, 5000, (Energy(Every(50)),))["ke"])
     e = out["ke"][0] + out["pe"][0]
-    assert np.max(np.abs(e - e[0])) / e[0] < 1e-6  # measured 5e-10 over 65 000 steps (benchmarks/stability.py)
+    assert np.max(np.abs(e - e[0])) / e[0] < 5e-9  # measured 4.7e-10 over 65 534 steps (benchmarks/stability.py)
+    with pytest.raises(ScenarioError, match="chain.stiffness.*--engine chain"):
+        run(scene, "lammps")

@@ -81,6 +81,10 @@ def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integra
     done = {k: Result.load(p) for k, p in enumerate(paths) if p is not None and p.exists()}
     todo = [k for k in range(ens.realizations) if k not in done]
     scene = ens.member(0)
+    if engine == "chain" and store is None:  # one batch, nothing to save per member: no split and restack
+        res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=ens.realizations, start=0)
+        res.provenance.update(members=ens.realizations, ensemble_seed=ens.seed)
+        return res
     if engine == "chain" and todo:
         batch = _contiguous(todo)
         for start, count in batch:
@@ -110,9 +114,11 @@ def _contiguous(ks: list[int]) -> list[tuple[int, int]]:
 
 
 def _member_of(res: Result, j: int, shared: set[str]) -> Result:
+    """Row ``j`` of a batch as a member's own result (its share of the batch's wall time)."""
     arrays = {name: arr if name in shared else arr[j:j + 1] for name, arr in res.arrays.items()}
-    return Result(engine=res.engine, scene=res.scene, arrays=arrays, provenance=dict(res.provenance),
-                  units=dict(res.units))
+    batch = res.arrays[next(n for n in res.arrays if n not in shared)].shape[0]
+    prov = dict(res.provenance, batch_wall_s=res.provenance["wall_s"], wall_s=res.provenance["wall_s"] / batch)
+    return Result(engine=res.engine, scene=res.scene, arrays=arrays, provenance=prov, units=dict(res.units))
 
 
 def _save(res: Result, path, rank: int) -> None:

@@ -65,6 +65,9 @@ class ChainScene:
     observers: what the run records (granlammps.observe).
     density [kg/m^3]: per bead, needed only by random radius (mass follows R^3).
     randomness, seed, realization: random beads, and which realization this scene is.
+    stiffness [N/m^1.5]: (N-1,) Hertz constants of contacts (c, c+1) given rather than derived from
+    radii, E, nu (model chains such as the dimer chain (5.4)); stiffness2: (N-2,) second-neighbour
+    contacts (c, c+2), touching in the reference state (0 = never touching).  Chain engine only.
     """
 
     radii: np.ndarray
@@ -82,6 +85,8 @@ class ChainScene:
     density: np.ndarray | None = None
     randomness: ChainRandomness | None = None
     realization: int = 0
+    stiffness: np.ndarray | None = None
+    stiffness2: np.ndarray | None = None
 
     def __post_init__(self):
         n = len(np.atleast_1d(self.radii))
@@ -93,6 +98,10 @@ class ChainScene:
         self.gaps = np.zeros(n - 1) if self.gaps is None else _per_bead(self.gaps, n - 1, "chain.gaps_m")
         if self.density is not None:
             self.density = _per_bead(self.density, n, "chain.density_kg_per_m3")
+        if self.stiffness is not None:
+            self.stiffness = _per_bead(self.stiffness, n - 1, "chain.stiffness")
+        if self.stiffness2 is not None:
+            self.stiffness2 = _per_bead(self.stiffness2, max(n - 2, 0), "chain.stiffness2")
         self.validate()
 
     def validate(self) -> None:
@@ -102,6 +111,10 @@ class ChainScene:
         _check(self.E, self.E > 0, "chain.E_Pa", "> 0 Pa")
         _check(self.nu, (self.nu > -1) & (self.nu < 0.5), "chain.nu", "in (-1, 0.5)")
         _check(self.gaps, self.gaps >= 0, "chain.gaps_m", ">= 0 m (beads may not overlap)")
+        if self.stiffness is not None:
+            _check(self.stiffness, self.stiffness > 0, "chain.stiffness", "> 0 N/m^1.5")
+        if self.stiffness2 is not None:
+            _check(self.stiffness2, self.stiffness2 >= 0, "chain.stiffness2", ">= 0 N/m^1.5")
         require(self.precompression >= 0, "chain.precompression_m", ">= 0 m", self.precompression)
         require(np.isfinite(self.impact_velocity), "chain.impact_velocity_m_per_s", "a finite number", self.impact_velocity)
         require(self.dt > 0, "time.dt_s", "> 0 s", self.dt)
@@ -155,14 +168,20 @@ class ChainScene:
     @property
     def contact_stiffness(self) -> np.ndarray:
         """k of contact (c, c+1) [N/m^1.5], (N-1,), of this realization."""
-        b = self.beads(1, start=self.realization)
-        return self.stiffness_of(b)[0]
+        return self.contact_stiffnesses(self.beads(1, start=self.realization))[0][0]
 
     @staticmethod
     def stiffness_of(beads: dict) -> np.ndarray:
         """Hertz constants (B, N-1) [N/m^1.5] of bead arrays from :meth:`beads`."""
         r, E, nu = beads["radii"], beads["E"], beads["nu"]
         return contact.stiffness(E[:, :-1], nu[:, :-1], r[:, :-1], E[:, 1:], nu[:, 1:], r[:, 1:])
+
+    def contact_stiffnesses(self, beads: dict) -> tuple[np.ndarray, np.ndarray | None]:
+        """(k (B, N-1), k2 (B, N-2) or None) [N/m^1.5] of bead arrays: the given tables, else Hertz."""
+        B = beads["masses"].shape[0]
+        k = self.stiffness_of(beads) if self.stiffness is None else np.broadcast_to(self.stiffness, (B, self.n - 1))
+        k2 = None if self.stiffness2 is None else np.broadcast_to(self.stiffness2, (B, self.n - 2))
+        return k, k2
 
     def beads(self, count: int = 1, start: int | None = None) -> dict[str, np.ndarray]:
         """Per-bead radii [m], masses [kg], E [Pa], nu of realizations ``start`` .. ``start+count-1``
@@ -207,20 +226,25 @@ class ChainScene:
 
         b = self.beads(count, start)
         m = b["masses"]
+        k, k2 = self.contact_stiffnesses(b)
         i = np.arange(self.n - 1)
-        delta0 = np.broadcast_to(self.precompression - self.gaps, (count, self.n - 1))
+        pairs = [(i, i + 1, k, np.broadcast_to(self.precompression - self.gaps, k.shape))]
+        if k2 is not None:
+            pairs.append((i[:-1], i[:-1] + 2, k2, np.zeros(k2.shape)))
         v0 = np.zeros_like(m)
         v0[:, 0] = self.impact_velocity
         # A chain at rest has no impact time scale: count it as struck at 1 um/s.
         energy = np.maximum(0.5 * np.sum(m * v0**2, axis=1), 0.5 * np.max(m, axis=1) * 1e-12)
-        return ContactTable(masses=m, pairs=((i, i + 1, self.stiffness_of(b), delta0),), energy=energy)
+        return ContactTable(masses=m, pairs=tuple(pairs), energy=energy)
 
     def fingerprint(self) -> str:
         """A hash of everything that determines the run (beads, impact, time, observers, randomness)."""
         import hashlib
 
         h = hashlib.sha1()
-        for arr in (self.radii, self.masses, self.E, self.nu, self.gaps):
+        for arr in (self.radii, self.masses, self.E, self.nu, self.gaps, self.stiffness, self.stiffness2):
+            if arr is None:
+                continue
             h.update(np.ascontiguousarray(arr).tobytes())
         h.update(repr((self.impact_velocity, self.dt, self.steps, self.observers, self.precompression, self.seed,
                        self.randomness, self.realization, None if self.density is None else self.density.tobytes()))

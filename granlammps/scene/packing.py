@@ -119,7 +119,7 @@ class PackingScene:
         return 4.0 / 3.0 * np.pi * self.packing.radii**3 * self.densities
 
     def fingerprint(self) -> str:
-        """A hash of everything that determines the run (geometry, masses, impact, time, observables)."""
+        """A hash of everything that determines the run (geometry, masses, impact, time, observers)."""
         import hashlib
 
         h = hashlib.sha1()

@@ -66,11 +66,12 @@ def system_of(scene, count: int = 1, start: int | None = None) -> ChainSystem:
 def _(scene: ChainScene, count: int = 1, start: int | None = None) -> ChainSystem:
     """A chain scene's beads: one batch row per realization; precompression held by an end load."""
     b = scene.beads(count, start)
-    k = scene.stiffness_of(b)
+    k, k2 = scene.contact_stiffnesses(b)
     delta0 = np.broadcast_to(scene.precompression - scene.gaps, k.shape)
     v0 = np.zeros_like(b["masses"])
     v0[:, 0] = scene.impact_velocity
-    return ChainSystem(masses=b["masses"], k=k, delta0=delta0, v0=v0, end_load=k[:, 0] * scene.precompression**1.5)
+    return ChainSystem(masses=b["masses"], k=k, delta0=delta0, v0=v0, end_load=k[:, 0] * scene.precompression**1.5,
+                       k2=k2, delta0_2=None if k2 is None else 0.0)
 
 
 @system_of.register

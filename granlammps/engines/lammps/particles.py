@@ -101,6 +101,8 @@ def _(scene: ChainScene) -> Particles:
     """A chain along x: this realization's beads, one type per distinct (E, nu) pair; layer = bead."""
     require(scene.precompression == 0, "chain.precompression_m", "0 for the LAMMPS engine (use --engine chain)",
             scene.precompression)
+    require(scene.stiffness is None and scene.stiffness2 is None, "chain.stiffness",
+            "derived from radii, E and nu for the LAMMPS engine (given stiffness tables: --engine chain)")
     b = {k: v[0] for k, v in scene.beads().items()}
     n = scene.n
     steps = b["radii"][:-1] + b["radii"][1:] + scene.gaps

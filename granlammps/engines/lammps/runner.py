@@ -2,7 +2,7 @@
 
 All ranks execute the same deck; LAMMPS owns the dynamics (velocity Verlet,
 ``fix nve``).  Between chunks of steps the runner reads the requested
-observables: velocities gathered by atom id, per-contact forces from
+observers: velocities gathered by atom id, per-contact forces from
 ``compute pair/local`` (+ ``property/local patom1 patom2``) reduced per atom
 with ``np.bincount`` and summed over ranks.  Potential energy is
 V = (2/5) F delta with delta = R_i + R_j - dist, since ``pair granular`` does
@@ -255,7 +255,7 @@ class _Observer:
 
 def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdir=None, comm=None,
                progress=None, seed=None, title: str | None = None) -> Result:
-    """Run particles ``p`` for ``steps`` steps of ``dt`` [s] in LAMMPS; return the observables.
+    """Run particles ``p`` for ``steps`` steps of ``dt`` [s] in LAMMPS; return the observers' arrays.
 
     ``workdir`` receives the data file, the deck and LAMMPS' log (a temporary
     folder if None).  Collective: call on every rank of ``comm``.
