@@ -5,7 +5,7 @@ import math
 import pytest
 
 from granlammps.analysis import decay, solitary
-from granlammps.build.random_chain import RandomChain
+from granlammps.scene.random_chain import RandomChain
 from granlammps.reproduce import Context, run_experiment
 from granlammps.reproduce.chain_decay import cases_for, solitary_run
 

@@ -3,7 +3,8 @@ import pytest
 
 from granlammps import run
 from granlammps.analysis.drift import drifts
-from granlammps.analysis.planar_runs import chain_scene, impact_scene, oblique_scene, sizes
+from granlammps.analysis.planar_runs import chain_scene, impact_scene, oblique_scene
+from granlammps.scene.files import sizes
 from granlammps.build.packings import hexagonal_2d
 from granlammps.errors import ScenarioError
 from granlammps.physics import timestep

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from granlammps import run
-from granlammps.analysis.planar_runs import Run, chain_run, equivalent_duration, impact_scene, packing_front, sizes
+from granlammps.analysis.planar_runs import Run, chain_run, equivalent_duration, impact_scene, packing_front
+from granlammps.scene.files import sizes
 from granlammps.analysis.wavefront import normalised
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import bcc, fcc, hcp, hexagonal_2d

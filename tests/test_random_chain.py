@@ -1,9 +1,9 @@
-"""Random ordered + random chains (granlammps.build.random_chain): draws, layout, ensembles, dt, sizes, refusals."""
+"""Random ordered + random chains (granlammps.scene.random_chain): draws, layout, ensembles, dt, sizes, refusals."""
 import numpy as np
 import pytest
 
 import granlammps
-from granlammps.build.random_chain import RandomChain, chains_for, family_settings, family_size
+from granlammps.scene.random_chain import RandomChain, chains_for, family_settings, family_size
 from granlammps.errors import ScenarioError
 from granlammps.observe import Energy, Every, PeakForce, Virial
 from granlammps.physics import contact
@@ -122,5 +122,5 @@ def test_family_file_sizes_and_overrides():
     (c,) = chains_for([(0.3, "normal")], "quick", 9, prop="E", experiment="chain-snapshots", velocity=2.0)
     assert (c.n_ordered, c.n_random, c.n_realizations, c.seed, c.impact_velocity) == (q["n_ordered"], 300, 1, 9, 2.0)
     assert c.key == "0.3N" and c.name == "random-E-0.3N"
-    with pytest.raises(ScenarioError, match="mode"):
+    with pytest.raises(ScenarioError, match="sizes.huge.*full.*quick"):
         family_size("huge")

@@ -5,9 +5,9 @@ import pytest
 import granlammps
 from granlammps.analysis import decay, runlength
 from granlammps.analysis.decay_rates import fit_profiles
-from granlammps.build.random_chain import RandomChain
+from granlammps.scene.random_chain import RandomChain
 from granlammps.observe import Every, PeakForce, PeakKE
-from granlammps.reproduce.chain_decay import ordered_speed
+from granlammps.analysis.solitary import ordered_speed as measured_speed
 
 
 def test_travel_time():
@@ -70,7 +70,7 @@ def test_run_length_extends_until_the_pulse_reaches_the_far_end():
         res.arrays.update(c.layout())
         return res
 
-    speed = ordered_speed(c.impact_velocity, c.radius)
+    speed = measured_speed(granlammps.run, 80, c.impact_velocity, c.radius)
     res = runlength.run_to_far_end(run_for, c.n_ordered, c.n, c.radius, speed, first_guess=0.6)
     tried = res.provenance["run_lengths_s"]
     assert res.provenance["reached_far_end"] and np.all(res["peak_force"][:, -1] > 0)

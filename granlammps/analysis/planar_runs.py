@@ -4,8 +4,6 @@ The reproductions ``plane-*`` and ``angular-*`` build their scenes here, run
 them with :func:`granlammps.run` (this module never runs an engine) and
 measure them here:
 
-* :func:`sizes`: an experiment family's sizes from ``inputs/<family>.toml``
-  (``[sizes.quick]``, ``[sizes.full]``, plus the family's common keys);
 * :func:`chain_scene`: the 1D chain of the spheres, recording every contact;
 * :func:`impact_scene`: a planar impact on a packing, recording every layer
   pair's contact forces (and, if asked, every layer's mean velocity); on the
@@ -33,22 +31,10 @@ from granlammps.analysis.durations import OBLIQUE_DURATION, chain_pass, passing_
 from granlammps.analysis.wavefront import Front, front, normalised, per_contact_force
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import hexagonal_2d
-from granlammps.errors import require
 from granlammps.observe import ContactForce, Energy, Every, LayerContactForce, LayerVelocity, Momentum
 from granlammps.physics.materials import STEEL, Material, material
 from granlammps.scene.chain import ChainScene
-from granlammps.scene.files import bundled_path, read_toml
 from granlammps.scene.packing import Impact, PackingScene
-
-
-def sizes(family: str, mode: str) -> dict:
-    """The sizes of experiment ``family`` in ``mode`` ("quick" or "full"): the keys of
-    ``[sizes.<mode>]`` of ``inputs/<family>.toml`` over the file's top-level keys."""
-    doc = read_toml(bundled_path(family))
-    table = doc.get("sizes", {})
-    require(mode in table, f"{family}.toml [sizes.{mode}]", f"one of {sorted(table)}", mode)
-    common = {k: v for k, v in doc.items() if k != "sizes"}
-    return common | table[mode]
 
 
 def _histories(every: int):

@@ -8,6 +8,9 @@ formed (away from the struck end and the far end), usually
 """
 from __future__ import annotations
 
+from functools import lru_cache
+from typing import Callable
+
 import numpy as np
 
 from granlammps.analysis import energetics
@@ -60,3 +63,22 @@ def summary(scene, res, w: Window) -> dict:
             "A_simulated": spd / f_contact ** (1 / 6), "A_simulated_total": spd / f_total ** (1 / 6),
             "A_theory": float(a_theory), "width_diameters": width, "ke_mean_fraction": ke, "pe_mean_fraction": pe}
 
+
+
+#: [m/s] below the ordered solitary-wave speed at 1 m/s (~450 m/s): the speed run lasts until the wave
+#: has crossed its chain
+SLOWEST_SPEED = 300.0
+
+
+@lru_cache(maxsize=None)
+def ordered_speed(run: Callable, n_beads: int, velocity: float, radius: float) -> float:
+    """Solitary-wave speed [m/s] of an ordered steel chain of ``n_beads`` beads of ``radius`` [m] struck at
+    ``velocity`` [m/s], measured over beads n/4 .. 3n/4 on the run ``run(scene)`` makes (``granlammps.run``;
+    this module runs no engine itself).  Memoised: the reproductions of one process measure it once."""
+    from granlammps.observe import Every, PeakForce
+    from granlammps.scene.chain import ChainScene
+
+    scene = ChainScene.uniform(n_beads, radius=radius, impact_velocity=velocity,
+                               duration=n_beads * 2 * radius / SLOWEST_SPEED, observers=(PeakForce(Every(1)),))
+    res = run(scene)
+    return speed(scene.positions, res["peak_force_time"][0], Window(n_beads // 4, 3 * n_beads // 4))

@@ -34,7 +34,7 @@ from typing import ClassVar
 import numpy as np
 
 from granlammps.errors import ScenarioError, require
-from granlammps.observe.triggers import AtEnd, Every, Trigger, from_table
+from granlammps.observe.triggers import Every, Trigger, from_table
 
 
 @dataclass(frozen=True)
@@ -333,6 +333,6 @@ def from_legacy_table(table: dict) -> tuple[Observer, ...]:
 
 
 __all__ = ["Span", "Observer", "ParticleVelocity", "ContactForce", "Energy", "Momentum", "Virial", "Snapshot",
-           "PeakForce", "PeakKE", "LayerVelocity", "LayerContactForce", "Every", "At", "AtEnd", "KINDS",
+           "PeakForce", "PeakKE", "LayerVelocity", "LayerContactForce", "KINDS",
            "validate_all", "check_supported", "peak_every", "find", "time_axes", "units", "from_tables",
            "from_legacy_table"]

@@ -12,8 +12,8 @@ import numpy as np
 
 from granlammps import run
 from granlammps.analysis import planar_runs
-from granlammps.analysis.planar_runs import (Run, equivalent_duration, hat, oblique_packing, oblique_scene,
-                                             packing_front, sizes)
+from granlammps.analysis.planar_runs import Run, equivalent_duration, hat, oblique_packing, oblique_scene, packing_front
+from granlammps.scene.files import sizes
 from granlammps.analysis.regimes import (ALPHA_ONSET, EQUAL_TOL, equal_from, initial_directions, shear_profile,
                                          shear_regimes)
 from granlammps.analysis.wavefront import speed_force_coefficient

@@ -14,7 +14,8 @@ import numpy as np
 
 from granlammps import run
 from granlammps.analysis.drift import drifts
-from granlammps.analysis.planar_runs import oblique_scene, sizes
+from granlammps.analysis.planar_runs import oblique_scene
+from granlammps.scene.files import sizes
 from granlammps.analysis.regimes import shear_profile
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import hexagonal_2d

@@ -1,7 +1,7 @@
 """Chapter-2 reproductions about the peak profiles: solitary wave, decay regimes, scaling, sources.
 
 Sizes: ``inputs/random-chain.toml``.  Each case is an ensemble of ordered +
-random chains (granlammps.build.random_chain) run on the chain engine until the
+random chains (granlammps.scene.random_chain) run on the chain engine until the
 pulse front has passed the far end (granlammps.analysis.runlength); finished
 ensembles are kept under ``<out>/cache`` and reused by the other experiments.
 Decay fits and what is reported from them: granlammps.analysis.decay,
@@ -10,7 +10,6 @@ granlammps.analysis.decay_rates.
 from __future__ import annotations
 
 from dataclasses import replace
-from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -21,8 +20,8 @@ from granlammps.analysis.decay_rates import (RULE_NOTE, TRANSITION_NOTE, Profile
                                              fits_dict, mean_beta, short_window_note, transition_bead)
 from granlammps.analysis.values import json_safe
 from granlammps.analysis.windows import Window
-from granlammps.build.random_chain import RandomChain, chains_for, family_settings, family_size
-from granlammps.observe import ContactForce, Energy, Every, PeakForce, PeakKE, Virial
+from granlammps.scene.random_chain import RandomChain, chains_for, family_settings, family_size
+from granlammps.observe import ContactForce, Energy, Every, PeakForce
 from granlammps.physics.materials import STEEL
 from granlammps.plots import decay_profiles, new_figure, series
 from granlammps.reproduce import Context, Report, register
@@ -31,31 +30,16 @@ from granlammps.scene.chain import ChainScene
 DECAY_F = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform"), (0.8, "uniform"),
            (0.1, "normal"), (0.3, "normal"), (0.5, "normal"), (0.7, "normal")]
 DECAY_K = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform")]
-#: [m/s] below the ordered solitary-wave speed at 1 m/s (~450 m/s): the speed run lasts until the wave
-#: has crossed its chain
-SLOWEST_SPEED = 300.0
-
-
 def eps_grid(ctx: Context) -> list[float]:
     return [0.2, 0.4, 0.6, 0.8] if ctx.quick else [round(0.1 * i, 1) for i in range(1, 10)]
 
 
 # ------------------------------------------------------------------ runs
-@lru_cache(maxsize=None)
 def ordered_speed(velocity: float, radius: float) -> float:
-    """Solitary-wave speed [m/s] of the ordered steel chain struck at ``velocity`` [m/s] (beads of
-    ``radius`` [m], length from ``[ordered-speed]`` of inputs/random-chain.toml)."""
+    """Solitary-wave speed [m/s] of the ordered steel chain (length from ``[ordered-speed]`` of
+    inputs/random-chain.toml)."""
     n = family_settings("ordered-speed")["n_beads"]
-    scene = ChainScene.uniform(n, radius=radius, impact_velocity=velocity, duration=n * 2 * radius / SLOWEST_SPEED,
-                               observers=(PeakForce(Every(1)),))
-    res = granlammps.run(scene, "chain")
-    return solitary.speed(scene.positions, res["peak_force_time"][0], Window(n // 4, 3 * n // 4))
-
-
-def _observers(dt: float) -> tuple:
-    """Peaks every step; energies and the virial every ``sample_s`` of the family file."""
-    every = Every(max(1, int(round(family_settings("time")["sample_s"] / dt))))
-    return (Energy(every), Virial(every), PeakForce(Every(1)), PeakKE(Every(1)))
+    return solitary.ordered_speed(granlammps.run, n, velocity, radius)
 
 
 def run_case(ctx: Context, chain: RandomChain):
@@ -63,7 +47,7 @@ def run_case(ctx: Context, chain: RandomChain):
     spc = family_settings("time")["steps_per_contact"]
 
     def run_for(duration: float):
-        res = granlammps.run(chain.timed(duration, spc, _observers), "chain", store=ctx.out.parent / "cache",
+        res = granlammps.run(chain.timed(duration, spc, chain.observers), "chain", store=ctx.out.parent / "cache",
                              comm=ctx.comm)
         res.arrays.update(chain.layout())
         return res

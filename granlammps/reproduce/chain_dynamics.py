@@ -1,13 +1,11 @@
 """Chapter-2 reproductions about the dynamics: snapshots, arrival, energies, virial, LAMMPS cross-check.
 
 Sizes: ``inputs/random-chain.toml``.  Each case is an ensemble of ordered +
-random chains (granlammps.build.random_chain) on the chain engine, run until the
+random chains (granlammps.scene.random_chain) on the chain engine, run until the
 pulse front has passed the far end (granlammps.analysis.runlength) unless the
 experiment fixes the duration; finished ensembles are kept under ``<out>/cache``.
 """
 from __future__ import annotations
-
-from functools import lru_cache
 
 import numpy as np
 
@@ -16,38 +14,18 @@ from granlammps.analysis import energetics, pulses, runlength, solitary
 from granlammps.analysis.decay_rates import fit_profiles, short_window_note
 from granlammps.analysis.values import json_safe
 from granlammps.analysis.windows import Window
-from granlammps.build.random_chain import RandomChain, chains_for, family_settings, family_size
-from granlammps.observe import Energy, Every, PeakForce, PeakKE, Snapshot, Virial
+from granlammps.scene.random_chain import RandomChain, chains_for, family_settings, family_size
+from granlammps.observe import Energy, Every, PeakForce
 from granlammps.plots import new_figure, series
 from granlammps.reproduce import Context, Report, register
-from granlammps.scene.chain import ChainScene
 from granlammps.theory import random_chain as theory
 
-#: [m/s] below the ordered solitary-wave speed at 1 m/s (~450 m/s): the speed run lasts until the wave
-#: has crossed its chain
-SLOWEST_SPEED = 300.0
-
-
 # ------------------------------------------------------------------ runs
-@lru_cache(maxsize=None)
 def ordered_speed(velocity: float, radius: float) -> float:
-    """Solitary-wave speed [m/s] of the ordered steel chain struck at ``velocity`` [m/s] (beads of
-    ``radius`` [m], length from ``[ordered-speed]`` of inputs/random-chain.toml)."""
+    """Solitary-wave speed [m/s] of the ordered steel chain (length from ``[ordered-speed]`` of
+    inputs/random-chain.toml)."""
     n = family_settings("ordered-speed")["n_beads"]
-    scene = ChainScene.uniform(n, radius=radius, impact_velocity=velocity, duration=n * 2 * radius / SLOWEST_SPEED,
-                               observers=(PeakForce(Every(1)),))
-    res = granlammps.run(scene, "chain")
-    return solitary.speed(scene.positions, res["peak_force_time"][0], Window(n // 4, 3 * n // 4))
-
-
-def _observers(dt: float, histories_dt: float | None) -> tuple:
-    """Peaks every step; u, v of every bead every ``histories_dt`` [s] if given, else energies and the
-    virial every ``sample_s`` of the family file."""
-    peaks = (PeakForce(Every(1)), PeakKE(Every(1)))
-    if histories_dt is not None:
-        return (Snapshot(Every(max(1, int(round(histories_dt / dt))))),) + peaks
-    every = Every(max(1, int(round(family_settings("time")["sample_s"] / dt))))
-    return (Energy(every), Virial(every)) + peaks
+    return solitary.ordered_speed(granlammps.run, n, velocity, radius)
 
 
 def _travel(chain: RandomChain) -> float:
@@ -61,7 +39,7 @@ def run_case(ctx: Context, chain: RandomChain, duration: float | None = None, hi
     spc = family_settings("time")["steps_per_contact"]
 
     def run_for(d: float):
-        ens = chain.timed(d, spc, lambda dt: _observers(dt, histories_dt))
+        ens = chain.timed(d, spc, lambda dt: chain.observers(dt, histories_dt))
         res = granlammps.run(ens, "chain", store=ctx.out.parent / "cache", comm=ctx.comm)
         res.arrays.update(chain.layout())
         return res

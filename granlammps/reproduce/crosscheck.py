@@ -18,7 +18,7 @@ from granlammps.observe import ContactForce, Energy, Every, PeakForce
 from granlammps.physics.materials import material
 from granlammps.plots import energy_error, new_figure, peak_force_profile, velocity_histories
 from granlammps.scene.chain import ChainScene
-from granlammps.scene.files import bundled_path, read_toml
+from granlammps.scene.files import sizes
 from granlammps.reproduce import Context, Report, register
 
 FAMILY = "crosscheck-chain"
@@ -27,15 +27,14 @@ FAMILY = "crosscheck-chain"
 def ordered_chain_scene(mode: str) -> ChainScene:
     """The ordered chain of ``inputs/crosscheck-chain.toml`` in ``mode``; every 5th bead and every 5th
     contact of the fit window recorded every sample interval, peak forces 10x as often, the energy."""
-    doc = read_toml(bundled_path(FAMILY))
-    sz = doc["sizes"][mode]
+    sz = sizes(FAMILY, mode)
     n, dt = sz["n_beads"], sz["dt_s"]
-    every = max(1, int(round(doc["sample_interval_s"] / dt)))
+    every = max(1, int(round(sz["sample_interval_s"] / dt)))
     w, e = Window.solitary(n), Every(every)
     obs = (ParticleVelocity(e, particles=range(0, n, 5)), ContactForce(e, contacts=range(w.first, w.last + 1, 5)),
            Energy(e), PeakForce(Every(max(1, every // 10))))
-    return ChainScene.uniform(n, radius=doc["radius_m"], mat=material(doc["material"]),
-                              impact_velocity=doc["impact_velocity_m_per_s"], duration=sz["duration_s"], dt=dt,
+    return ChainScene.uniform(n, radius=sz["radius_m"], mat=material(sz["material"]),
+                              impact_velocity=sz["impact_velocity_m_per_s"], duration=sz["duration_s"], dt=dt,
                               observers=obs, name="ordered-steel-chain")
 
 

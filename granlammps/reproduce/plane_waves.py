@@ -19,7 +19,8 @@ import numpy as np
 
 from granlammps import run
 from granlammps.analysis import planar_runs
-from granlammps.analysis.planar_runs import Run, equivalent_duration, hat, impact_scene, packing_front, sizes
+from granlammps.analysis.planar_runs import Run, equivalent_duration, hat, impact_scene, packing_front
+from granlammps.scene.files import sizes
 from granlammps.analysis.wavefront import speed_force_coefficient
 from granlammps.build.layers import layer_geometry
 from granlammps.build.packings import bcc, fcc, hcp, hexagonal_2d

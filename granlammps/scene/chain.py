@@ -10,7 +10,7 @@ members whatever their number.  All quantities are SI: m, kg, s, Pa.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -11,6 +11,7 @@ Keys carry their unit (``radius_m``, ``duration_s``, ``E_Pa``).
 """
 from __future__ import annotations
 
+import functools
 import tomllib
 from pathlib import Path
 
@@ -155,6 +156,35 @@ def read_toml(path: str | Path) -> dict:
 def load_scene(path: str | Path):
     """A scene file: ``[chain]`` gives a ChainScene, ``[packing]`` a PackingScene, ``[ensemble]`` an Ensemble."""
     return scene_from_dict(read_toml(path))
+
+
+@functools.lru_cache(maxsize=None)
+def _bundled_toml(name: str) -> dict:
+    return read_toml(bundled_path(name))
+
+
+def sizes(family: str, mode: str, experiment: str | None = None) -> dict:
+    """The sizes of an experiment family's file ``inputs/<family>.toml`` in ``mode`` ("quick" | "full").
+
+    Layered, later wins: the file's plain top-level keys (common to both modes), ``[sizes.<mode>]``,
+    then, for ``experiment``, the plain keys of ``[<experiment>]`` and ``[<experiment>.<mode>]``.
+    """
+    doc = _bundled_toml(family)
+    table = doc.get("sizes", {})
+    require(mode in table, f"{family}.toml [sizes.{mode}]", f"one of {sorted(table)}", mode)
+    out = {k: v for k, v in doc.items() if not isinstance(v, dict)}
+    out.update(table[mode])
+    exp = doc.get(experiment, {}) if experiment else {}
+    out.update({k: v for k, v in exp.items() if not isinstance(v, dict)})
+    out.update(exp.get(mode, {}))
+    return out
+
+
+def family_table(family: str, table: str) -> dict:
+    """A top-level table of ``inputs/<family>.toml`` (settings shared by the family's experiments)."""
+    doc = _bundled_toml(family)
+    require(table in doc, f"{family}.toml [{table}]", "a table present in the file")
+    return dict(doc[table])
 
 
 def bundled_path(name: str) -> Path:

@@ -14,7 +14,7 @@ import numpy as np
 
 from granlammps.build import impacts
 from granlammps.physics import contact
-from granlammps.errors import ScenarioError, require
+from granlammps.errors import require
 from granlammps.physics.materials import STEEL, Material
 from granlammps.observe.observers import Span, validate_all
 from granlammps.build.packings import Packing

@@ -18,7 +18,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from granlammps import __version__
 from granlammps.errors import LammpsUnavailableError
 from granlammps.engines.lammps.deck import (CONTACT_IDS, CONTACT_KINDS, CONTACTS, DISPLACEMENT, DUMP_FILE, KE,
                                             render_deck, write_inputs)

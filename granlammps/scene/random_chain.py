@@ -23,7 +23,6 @@ The sizes of the chapter-2 reproductions are in ``inputs/random-chain.toml``
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 
 import numpy as np
 
@@ -31,16 +30,16 @@ from granlammps.build.randomness import DISTRIBUTIONS, check_eps
 from granlammps.errors import require
 from granlammps.physics import contact
 from granlammps.physics.materials import STEEL, Material
+from granlammps.observe import Energy, Every, PeakForce, PeakKE, Snapshot, Virial
 from granlammps.physics.timestep import suggest_dt
 from granlammps.scene.chain import PROPERTIES, ChainRandomness, ChainScene
 from granlammps.scene.ensemble import Ensemble
-from granlammps.scene.files import bundled_path, read_toml
+from granlammps.scene.files import family_table, sizes
 
 #: Short distribution tags used in result keys such as "0.3U", "0.5N".
 DIST_TAG = {"uniform": "U", "normal": "N"}
 #: the scene file of the chapter-2 sizes (inputs/<FAMILY>.toml)
 FAMILY = "random-chain"
-_MODES = ("quick", "full")
 
 
 @dataclass(frozen=True)
@@ -143,6 +142,16 @@ class RandomChain:
         dt = self.dt(steps_per_contact)
         return self.ensemble(dt, int(np.ceil(duration / dt)), observers_for(dt))
 
+    @staticmethod
+    def observers(dt: float, histories_dt: float | None = None) -> tuple:
+        """What the chapter-2 runs record at step ``dt`` [s]: peaks every step; u, v of every bead every
+        ``histories_dt`` [s] if given, else energies and the virial every ``sample_s`` of the family file."""
+        peaks = (PeakForce(Every(1)), PeakKE(Every(1)))
+        if histories_dt is not None:
+            return (Snapshot(Every(max(1, int(round(histories_dt / dt))))),) + peaks
+        every = Every(max(1, int(round(family_settings("time")["sample_s"] / dt))))
+        return (Energy(every), Virial(every)) + peaks
+
     # ------------------------------------------------------------ realizations
     def beads(self) -> dict[str, np.ndarray]:
         """Per-bead radii [m], masses [kg], E [Pa], nu [-], each (B, N) (B = n_realizations)."""
@@ -183,28 +192,14 @@ def with_eps(chain: RandomChain, eps: float, dist: str | None = None, prop: str 
 
 
 # ------------------------------------------------------------------ sizes (inputs/random-chain.toml)
-@lru_cache(maxsize=None)
-def _family() -> dict:
-    return read_toml(bundled_path(FAMILY))
-
-
 def family_settings(table: str) -> dict:
     """A top-level table of ``inputs/random-chain.toml`` (e.g. ``"time"``, ``"mean_bead"``)."""
-    data = _family()
-    require(table in data, f"{FAMILY}.toml [{table}]", "a table present in the file")
-    return dict(data[table])
+    return family_table(FAMILY, table)
 
 
 def family_size(mode: str, experiment: str | None = None) -> dict:
-    """The sizes of ``experiment`` in ``mode`` ("quick" | "full"): ``[sizes.<mode>]`` updated with
-    the plain keys of ``[<experiment>]`` and then with ``[<experiment>.<mode>]``."""
-    require(mode in _MODES, "mode", f"one of {_MODES}", mode)
-    data = _family()
-    out = dict(data["sizes"][mode])
-    table = data.get(experiment, {}) if experiment else {}
-    out.update({k: v for k, v in table.items() if k not in _MODES})
-    out.update(table.get(mode, {}))
-    return out
+    """The sizes of ``experiment`` in ``mode`` ("quick" | "full") (granlammps.scene.files.sizes)."""
+    return sizes(FAMILY, mode, experiment)
 
 
 def chains_for(cases, mode: str, seed: int, prop: str = "mass", experiment: str | None = None,
