@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import time
 
-from granlammps.engines.chain.system import chain_span, observers_of, system_of
+from granlammps.engines.chain.recorder import span_of
+from granlammps.engines.chain.system import observers_of, system_of
 from granlammps.errors import require
 from granlammps.observe.observers import check_supported, units, validate_all
 from granlammps.results import Result, provenance
@@ -23,7 +24,7 @@ def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: st
 
     require(integrator in INTEGRATORS, "integrator", f"one of {sorted(INTEGRATORS)}", integrator)
     system = system_of(scene, count, start)
-    span = chain_span(scene, system)
+    span = span_of(system, scene.dt, scene.steps)
     observers = validate_all(observers_of(scene), span)
     check_supported(observers, "chain", SUPPORTED)
     t0 = time.perf_counter()

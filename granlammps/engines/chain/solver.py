@@ -86,9 +86,10 @@ def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: 
     red = rec.reduction_steps()
     cuts = [red, [0, steps]] + ([np.arange(0, steps, _CHUNK)] if bar is not None else [])
     events = np.unique(np.concatenate(cuts).astype(np.int64))
+    reduce_at = set(red.tolist())
     a = forces(u).copy() if integrator == "verlet" else None
     for s0, s1 in zip(events[:-1].tolist(), events[1:].tolist()):
-        if red.size and s0 in red:
+        if s0 in reduce_at:
             forces(u)
             rec.reduce(s0, u, v, forces)
         last = s1 == steps

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granlammps.errors import ScenarioError, require
-from granlammps.observe.observers import ContactForce, LayerContactForce, LayerVelocity, ParticleVelocity, Span
+from granlammps.observe.observers import ContactForce, LayerContactForce, LayerVelocity, ParticleVelocity
 from granlammps.scene.chain import ChainScene
 from granlammps.scene.packing import PackingScene
 
@@ -107,9 +107,3 @@ def _(scene: PackingScene) -> tuple:
             o = ContactForce(o.trigger, contacts=o.layers)
         out.append(o)
     return tuple(out)
-
-
-def chain_span(scene, system: ChainSystem) -> Span:
-    """The span of the chain the engine integrates (N beads = layers of a packing)."""
-    N = system.shape[1]
-    return Span(n_particles=N, n_layers=N, chain=True, n_steps=scene.steps, dt=scene.dt)
