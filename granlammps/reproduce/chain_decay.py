@@ -31,7 +31,8 @@ DECAY_F = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform"
            (0.1, "normal"), (0.3, "normal"), (0.5, "normal"), (0.7, "normal")]
 DECAY_K = [(0.1, "uniform"), (0.3, "uniform"), (0.5, "uniform"), (0.7, "uniform")]
 def eps_grid(ctx: Context) -> list[float]:
-    return [0.2, 0.4, 0.6, 0.8] if ctx.quick else [round(0.1 * i, 1) for i in range(1, 10)]
+    """The degrees of randomness of this experiment in this mode (``eps`` of inputs/random-chain.toml)."""
+    return list(family_size(ctx.mode, ctx.id)["eps"])
 
 
 # ------------------------------------------------------------------ runs
@@ -212,7 +213,7 @@ def chain_force_vs_eps(ctx: Context) -> Report:
 
 @register("chain-velocity-scaling")
 def chain_velocity_scaling(ctx: Context) -> Report:
-    eps = [0.3, 0.9] if ctx.quick else [round(0.1 * i, 1) for i in range(1, 10)]
+    eps = eps_grid(ctx)
     slow = chains_for([(e, "uniform") for e in eps], ctx.mode, ctx.seed)
     fast = [replace(c, impact_velocity=10.0) for c in slow]
     r1, r10 = [run_case(ctx, c) for c in slow], [run_case(ctx, c) for c in fast]
@@ -253,7 +254,7 @@ def _run_lengths(res) -> list[float]:
 
 
 def _source_report(ctx, prop: str, fig_name: str):
-    cases = [(e, "uniform") for e in ([0.2, 0.5, 0.8] if ctx.quick else [0.1, 0.3, 0.5, 0.7, 0.8])]
+    cases = [(e, "uniform") for e in eps_grid(ctx)]
     runs, fig = _decay_report(ctx, cases, "F", prop=prop)
     mass = cases_for(ctx, cases, "mass")
     for f, ax in ((c.fit, ax) for c in mass for ax in fig.axes):

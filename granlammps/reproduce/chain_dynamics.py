@@ -189,7 +189,7 @@ def chain_arrival(ctx: Context) -> Report:
 
 # ------------------------------------------------------------------ energetics
 def _energy_chains(ctx) -> list[RandomChain]:
-    eps = [0.0, 0.3, 0.6, 0.9] if ctx.quick else [round(0.1 * i, 1) for i in range(10)]
+    eps = family_size(ctx.mode, ctx.id)["eps"]  # inputs/random-chain.toml
     return chains_for([(e, "uniform") for e in eps], ctx.mode, ctx.seed)
 
 
