@@ -16,8 +16,10 @@ machine hits them alike):
   every step (256 x 1001 x 52 doubles = 0.11 GB), of all 520 beads every step
   (1.07 GB), and Snapshots every k steps.
 
-Everything runs through ``granlammps.run``; the batch figures include its
-per-member split and stacking of the arrays (a copy of the history).
+Everything runs through ``granlammps.run`` (an ensemble without a store comes
+back as the one batch, no copy).  Beside each ratio: the overhead against the
+time NumPy needs to write the same bytes once into fresh memory, the floor of
+any history that is kept (page faults included).
 Writes out/history_cost.json.
 """
 from __future__ import annotations
@@ -27,6 +29,8 @@ import json
 import os
 import time
 from pathlib import Path
+
+import numpy as np
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -62,6 +66,31 @@ def best_walls(targets: dict, repeats: int) -> dict:
     for _ in range(repeats):
         for name, target in targets.items():
             best[name] = min(best[name], wall(target))
+    return best
+
+
+def history_bytes(target) -> int:
+    """Bytes of the history arrays ``target``'s observers fill (float64)."""
+    scene = target.scene if isinstance(target, Ensemble) else target
+    B = target.realizations if isinstance(target, Ensemble) else 1
+    total = 0
+    for o in scene.observers:
+        samples = len(o.steps(scene.span()))
+        per = len(o.particles) if isinstance(o, ParticleVelocity) else 2 * scene.n  # Snapshot: u and v
+        total += 8 * B * samples * per
+    return total
+
+
+def fresh_write_s(nbytes: int, repeats: int = 3) -> float:
+    """Best time [s] to allocate ``nbytes`` of NumPy memory and write every byte once: the floor of any
+    history, which is written once into fresh memory (page faults included)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        a = np.empty(nbytes // 8)
+        a.fill(1.0)
+        best = min(best, time.perf_counter() - t0)
+        del a
     return best
 
 
@@ -103,8 +132,13 @@ def main(argv=None):
         base = best.pop("none")
         rows = {}
         for label, t in best.items():
-            rows[label] = {"wall_s": t, "ratio": t / base}
-            print(f"{what}: {label:>32}: {t:.3f} s / {base:.3f} s = {t / base:.2f}", flush=True)
+            nbytes = history_bytes(recorded[label])
+            floor = fresh_write_s(nbytes)
+            rows[label] = {"wall_s": t, "ratio": t / base, "history_bytes": nbytes, "fresh_write_s": floor,
+                           "overhead_over_fresh_write": (t - base) / floor}
+            print(f"{what}: {label:>32}: {t:.3f} s / {base:.3f} s = {t / base:.2f}; overhead {t - base:.3f} s "
+                  f"= {(t - base) / floor:.2f} x writing its {nbytes / 2**20:.0f} MiB into fresh memory "
+                  f"({floor:.3f} s)", flush=True)
         result["cases"][name] = {"what": what, "wall_s_without_history": base, "with": rows}
     every_step = [r["ratio"] for c in result["cases"].values() for k, r in c["with"].items() if "velocity" in k]
     result["goal_met"] = bool(max(every_step) <= GOAL)
