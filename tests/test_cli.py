@@ -120,3 +120,24 @@ def test_demo(tmp_path):
     # the LAMMPS histories come from its dump through MDAnalysis
     v_c, v_l = res["chain"]["v_history"], res["lammps"]["v_history"]
     assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 1e-3
+
+
+def test_run_ensemble_scene_file_stores_members_and_reuses_them(tmp_path):
+    # a scene file with [randomness] and [ensemble]: every member runs (one batch), each is stored as it
+    # finishes, and a second run of the same file finds them instead of integrating again
+    scene = tmp_path / "e.toml"
+    scene.write_text('name = "e"\nseed = 3\n' + CHAIN + '[randomness]\nprop = "mass"\neps = 0.5\nfirst = 5\n'
+                     '[ensemble]\nrealizations = 3\n[[observe]]\nkind = "peak_force"\nevery = 1\n')
+    first = granlammps("run", str(scene), "--out", str(tmp_path))
+    assert first.returncode == 0, first.stderr
+    assert "3 members" in first.stdout
+    members = sorted((tmp_path / "e-members").glob("*.h5"))
+    assert len(members) == 3
+    stamp = [m.stat().st_mtime_ns for m in members]
+    second = granlammps("run", str(scene), "--out", str(tmp_path))
+    assert second.returncode == 0 and [m.stat().st_mtime_ns for m in members] == stamp
+    pf = load_results(tmp_path / "e.chain.h5")["result"]["peak_force"]
+    assert pf.shape == (3, 20)
+    # ordered beads 0..2 peak before anything reflected from the random part (beads 5..) comes back: alike
+    assert np.array_equal(pf[:, :3], np.broadcast_to(pf[0, :3], (3, 3)))
+    assert not np.array_equal(pf[0, 10:], pf[1, 10:])  # random beads: members differ
