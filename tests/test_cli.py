@@ -138,6 +138,7 @@ def test_run_ensemble_scene_file_stores_members_and_reuses_them(tmp_path):
     assert second.returncode == 0 and [m.stat().st_mtime_ns for m in members] == stamp
     pf = load_results(tmp_path / "e.chain.h5")["result"]["peak_force"]
     assert pf.shape == (3, 20)
-    # ordered beads 0..2 peak before anything reflected from the random part (beads 5..) comes back: alike
-    assert np.array_equal(pf[:, :3], np.broadcast_to(pf[0, :3], (3, 3)))
+    # the ordered beads 0..2 peak before anything reflected from the random part (beads 5..) comes back:
+    # alike to round-off (measured 2.1e-14 at bead 2, from the precursor every Hertz contact transmits)
+    assert np.allclose(pf[:, :3], pf[0, :3], rtol=2e-13, atol=0)
     assert not np.array_equal(pf[0, 10:], pf[1, 10:])  # random beads: members differ
