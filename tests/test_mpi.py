@@ -52,3 +52,37 @@ def test_reproduction_on_two_ranks_writes_the_same_values(tmp_path):
     assert b["provenance"]["lammps"]["ranks"] == 2
     for key, val in a["values"].items():
         assert b["values"][key] == pytest.approx(val, rel=1e-9, abs=1e-300), key
+
+
+ENSEMBLE = ('name = "ens"\nseed = 4\n[packing]\nlattice = "hexagonal_2d"\nn_layers = 6\nR = 5e-3\n'
+            '[impact]\nspeed_m_per_s = 1.0\n[randomness]\neps = 0.5\n[time]\nduration_s = 3e-5\ndt_s = 2.5e-8\n'
+            '[ensemble]\nrealizations = 2\n'
+            '[[observe]]\nkind = "layer_velocity"\nlayers = [0, 3, 5]\nevery = 40\n'
+            '[[observe]]\nkind = "energy"\nevery = 40\n')
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(not MPIRUN.exists() and shutil.which("mpirun") is None, reason="no mpirun")
+def test_lammps_ensemble_on_two_ranks_stores_members_once(tmp_path):
+    # members run in turn on both ranks; rank 0 alone writes each member's file; a rerun on two ranks
+    # finds them all (no LAMMPS run) and gives the same arrays as one rank
+    scene = tmp_path / "ens.toml"
+    scene.write_text(ENSEMBLE)
+    mpirun = str(MPIRUN) if MPIRUN.exists() else shutil.which("mpirun")
+    cli = [sys.executable, "-m", "granlammps.cli", "run", str(scene), "--engine", "lammps"]
+    one = subprocess.run(cli + ["--out", str(tmp_path / "one")], capture_output=True, text=True)
+    two = subprocess.run([mpirun, "-np", "2"] + cli + ["--out", str(tmp_path / "two")],
+                         capture_output=True, text=True, timeout=600)
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    members = sorted((tmp_path / "two" / "ens-members").glob("*.h5"))
+    assert len(members) == 2
+    stamp = [m.stat().st_mtime_ns for m in members]
+    again = subprocess.run([mpirun, "-np", "2"] + cli + ["--out", str(tmp_path / "two")],
+                           capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert [m.stat().st_mtime_ns for m in members] == stamp
+    a, b = Result.load(tmp_path / "one" / "ens.lammps.h5"), Result.load(tmp_path / "two" / "ens.lammps.h5")
+    assert a["layer_velocity"].shape[0] == 2
+    for name in a.arrays:
+        scale = max(np.max(np.abs(a[name])), 1e-300)
+        assert np.max(np.abs(a[name] - b[name])) / scale < 1e-9, name

@@ -11,8 +11,10 @@ the same ensemble (same scene, members, seed, engine and package version).
 """
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
+from granlammps import __version__
 from granlammps.errors import require
 from granlammps.observe.observers import time_axes, units
 from granlammps.results import Result
@@ -60,10 +62,6 @@ def _run_one(scene, engine, workdir, comm, progress, integrator, kernel, count=1
 def _member_path(store, ens: Ensemble, engine: str, k: int) -> Path | None:
     if store is None:
         return None
-    import hashlib
-
-    from granlammps import __version__
-
     tag = hashlib.sha1(f"{__version__}|{engine}|{ens.fingerprint()}".encode()).hexdigest()[:12]
     return Path(store) / f"{ens.name}-{engine}-{tag}-m{k:04d}.h5"
 
@@ -78,7 +76,10 @@ def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integra
     """Every member of ``ens``; finished members are loaded from ``store``, the others run and saved."""
     rank = 0 if comm is None else comm.rank
     paths = [_member_path(store, ens, engine, k) for k in range(ens.realizations)]
-    done = {k: Result.load(p) for k, p in enumerate(paths) if p is not None and p.exists()}
+    found = [p is not None and p.exists() for p in paths]
+    if comm is not None and comm.size > 1:  # every rank follows what rank 0 (the writer) sees
+        found = comm.bcast(found if rank == 0 else None, root=0)
+    done = {k: Result.load(p) for k, (p, ok) in enumerate(zip(paths, found)) if ok}
     todo = [k for k in range(ens.realizations) if k not in done]
     scene = ens.member(0)
     if engine == "chain" and store is None:  # one batch, nothing to save per member: no split and restack
