@@ -29,9 +29,10 @@ _HUGE = 1 << 22
 def zeros(shape) -> np.ndarray:
     """A float64 array of zeros; a large one on anonymous memory advised to use transparent huge pages.
 
-    A history is written once, in order, into fresh memory: on a VM each 4 KiB page
-    faulted in costs ~10 us (3 ns per byte, 20x the copy itself, measured here);
-    2 MiB pages bring that down ~6x.  Same values, same dtype and layout as np.zeros.
+    A history is written once, in order, from inside the compiled loop.  On this project's
+    VMs (THP "madvise") 2 MiB pages made the 1 GB history of the 256 x 520 batch cheaper
+    (run time 1.75x the run without history, against 2.47x with np.zeros, one run each;
+    benchmarks/history_cost.py, benchmarks/README.md).  Same values, dtype and layout as np.zeros.
     """
     n = int(np.prod(shape)) * 8
     if n < _HUGE or not hasattr(mmap, "MADV_HUGEPAGE"):
