@@ -129,3 +129,30 @@ def test_chain_engine_refuses_what_it_cannot_record():
 def test_virial_only_on_the_chain_engine():
     with pytest.raises(ScenarioError, match="virial.*lammps engine"):
         g.run(_scene((Virial(Every(10)),)), "lammps")
+
+
+def test_force_maps_on_both_engines_and_the_dump_mdanalysis_reads(tmp_path):
+    # ForceSnapshot: the total compressive force (2.3) per bead at chosen times; LAMMPS (3.3) on a chain
+    # is the same quantity (forces along x only): engines agree to integrator error (measured 1.6e-6)
+    import warnings
+
+    import MDAnalysis as mda
+
+    from granlammps.observe import ForceSnapshot
+
+    scene = _scene((ForceSnapshot(At((5e-5, 1e-4))), PeakForce()))
+    chain = g.run(scene, "chain")
+    lmp = g.run(scene, "lammps", workdir=tmp_path)
+    fmax = chain["force_snapshot"].max()
+    assert fmax > 100.0  # the solitary wave (~300 N at 1 m/s) is inside the chain at both times
+    assert np.max(np.abs(lmp["force_snapshot"] - chain["force_snapshot"])) / fmax < 2e-5
+    assert np.all(chain["force_snapshot"] <= chain["peak_force"][:, None, :] * (1 + 1e-12))  # a map never beats the peak
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(tmp_path / "forces.dump"), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
+                         additional_columns=["fm"], dt=scene.dt)
+        frames = [(ts.time, ts.data["fm"].copy()) for ts in u.trajectory]
+    assert len(frames) == 2
+    for j, (t, fm) in enumerate(frames):
+        assert t == pytest.approx(lmp["time"][j], rel=1e-9)  # the only history: the shared axis "time"
+        assert np.array_equal(fm, lmp["force_snapshot"][0, j])  # written with %.17g: bit for bit

@@ -15,6 +15,7 @@ Energy                    ke, pe (B, T) J                          chain, lammps
 Momentum                  momentum (B, T) or (B, T, 3) kg m/s      chain, lammps
 Virial                    virial (B, T) J s                        chain
 Snapshot                  u_history, v_history (B, T, N) m, m/s    chain, lammps (dump)
+ForceSnapshot             force_snapshot (B, T, N) N               chain, lammps (+ forces.dump)
 PeakForce                 peak_force, peak_force_time (B, N) N, s  chain, lammps
 PeakKE                    peak_ke (B, N) J                         chain, lammps
 LayerVelocity(layers)     layer_velocity (B, T, n, 3) m/s          lammps
@@ -157,6 +158,15 @@ class Snapshot(Observer):
 
 
 @dataclass(frozen=True)
+class ForceSnapshot(Observer):
+    """Total compressive force (2.3)/(3.3) [N] of every particle at the trigger's steps (a force map);
+    LAMMPS also writes the frames as a LAMMPS-format dump ``forces.dump`` in its run folder."""
+
+    kind: ClassVar[str] = "force_snapshot"
+    arrays: ClassVar[dict[str, str]] = {"force_snapshot": "N"}
+
+
+@dataclass(frozen=True)
 class PeakForce(Observer):
     """Peak over time of the total compressive force per particle (2.3)/(3.3) [N] and its time [s],
     sampled every k steps (``Every(k)``); ``refine``: parabolic refinement of sampled maxima (LAMMPS)."""
@@ -220,7 +230,8 @@ class LayerContactForce(Observer):
 
 
 KINDS: dict[str, type[Observer]] = {c.kind: c for c in (ParticleVelocity, ContactForce, Energy, Momentum, Virial,
-                                                         Snapshot, PeakForce, PeakKE, LayerVelocity, LayerContactForce)}
+                                                         Snapshot, ForceSnapshot, PeakForce, PeakKE, LayerVelocity,
+                                                         LayerContactForce)}
 #: keys of an [[observe]] table besides kind and the trigger
 _TABLE_FIELDS = {"velocity": {"particles"}, "contact_force": {"contacts"}, "layer_velocity": {"layers"},
                  "layer_contact_force": {"layers"}, "peak_force": {"refine"}}
@@ -333,6 +344,7 @@ def from_legacy_table(table: dict) -> tuple[Observer, ...]:
 
 
 __all__ = ["Span", "Observer", "ParticleVelocity", "ContactForce", "Energy", "Momentum", "Virial", "Snapshot",
+           "ForceSnapshot",
            "PeakForce", "PeakKE", "LayerVelocity", "LayerContactForce", "KINDS",
            "validate_all", "check_supported", "peak_every", "find", "time_axes", "units", "from_tables",
            "from_legacy_table"]

@@ -19,7 +19,7 @@ from granlammps.engines.chain.system import ChainSystem
 from granlammps.observe.observers import ContactForce, ParticleVelocity, PeakForce, PeakKE, Span, find, peak_every, time_axes
 
 #: observers whose samples are sums over beads (NumPy's pairwise summation; recorded between kernel calls)
-REDUCTIONS = ("energy", "momentum", "virial")
+REDUCTIONS = ("energy", "momentum", "virial", "force_snapshot")
 
 
 #: arrays above this size [bytes] are mapped on transparent huge pages (see :func:`zeros`)
@@ -78,6 +78,8 @@ class Recorder:
             self.out["virial"] = np.zeros((B, T["virial"]))
         if "momentum" in T:
             self.out["momentum"] = np.zeros((B, T["momentum"]))
+        if "force_snapshot" in T:
+            self.out["force_snapshot"] = zeros((B, T["force_snapshot"], N))
         self.do_force = find(observers, PeakForce) is not None
         self.do_ke = find(observers, PeakKE) is not None
         if self.do_force:
@@ -111,7 +113,8 @@ class Recorder:
         self.reduce(step, u, v, forces)
 
     def reduce(self, step: int, u, v, forces) -> None:
-        """The reductions due at ``step`` (energy [J], momentum [kg m/s], virial [J s])."""
+        """The reductions due at ``step`` (energy [J], momentum [kg m/s], virial [J s]) and the force
+        maps (total compressive force per bead [N], NumPy sums as the running peak's)."""
         out, m = self.out, self.s.masses
         if (i := self._due("energy", step)) is not None:
             out["ke"][:, i] = 0.5 * np.sum(m * v * v, axis=1)
@@ -120,6 +123,8 @@ class Recorder:
             out["virial"][:, i] = np.sum(m * v * u, axis=1)
         if (i := self._due("momentum", step)) is not None:
             out["momentum"][:, i] = np.sum(m * v, axis=1)
+        if (i := self._due("force_snapshot", step)) is not None:
+            out["force_snapshot"][:, i] = forces.total_compressive()
 
     def peaks(self, step: int, v, forces) -> None:
         """Running peaks of the total compressive force [N] (and its time [s]) and of the kinetic energy [J]."""

@@ -30,7 +30,8 @@ from granlammps.errors import ScenarioError, require
 from granlammps.observe.observers import PeakForce, check_supported, find
 
 #: observer kinds the chain engine implements
-SUPPORTED = {"velocity", "contact_force", "energy", "momentum", "virial", "snapshot", "peak_force", "peak_ke"}
+SUPPORTED = {"velocity", "contact_force", "energy", "momentum", "virial", "snapshot", "force_snapshot",
+             "peak_force", "peak_ke"}
 INTEGRATORS = ("rk4", "verlet")
 KERNELS = ("auto", "numba", "numpy")
 #: steps per compiled call when a progress bar is shown

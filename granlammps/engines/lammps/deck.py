@@ -24,6 +24,8 @@ CONTACT_IDS = "contact_ids"
 KE = "ke_total"
 DUMP = "traj"
 DUMP_FILE = "traj.dump"
+#: force maps (ForceSnapshot): a LAMMPS-format dump written by the runner (id type x y z fm)
+FORCE_DUMP_FILE = "forces.dump"
 DISPLACEMENT = "disp"
 
 
@@ -70,7 +72,7 @@ def pair_coeff_lines(p: Particles) -> str:
 
 
 #: observers whose arrays need the per-contact forces of ``compute pair/local``
-CONTACT_KINDS = frozenset({"contact_force", "layer_contact_force", "peak_force", "energy"})
+CONTACT_KINDS = frozenset({"contact_force", "layer_contact_force", "peak_force", "energy", "force_snapshot"})
 
 
 def observable_lines(observers) -> str:

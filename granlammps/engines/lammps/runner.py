@@ -19,8 +19,8 @@ from typing import NamedTuple
 import numpy as np
 
 from granlammps.errors import LammpsUnavailableError
-from granlammps.engines.lammps.deck import (CONTACT_IDS, CONTACT_KINDS, CONTACTS, DISPLACEMENT, DUMP_FILE, KE,
-                                            render_deck, write_inputs)
+from granlammps.engines.lammps.deck import (CONTACT_IDS, CONTACT_KINDS, CONTACTS, DISPLACEMENT, DUMP_FILE,
+                                            FORCE_DUMP_FILE, KE, render_deck, write_inputs)
 from granlammps.observe import observers as O
 from granlammps.engines.lammps.particles import Particles
 from granlammps.observe.peaks import RunningPeak
@@ -46,8 +46,8 @@ def load_lammps():
 
 
 #: observers the LAMMPS engine implements
-SUPPORTED = frozenset({"velocity", "contact_force", "energy", "momentum", "snapshot", "peak_force", "peak_ke",
-                       "layer_velocity", "layer_contact_force"})
+SUPPORTED = frozenset({"velocity", "contact_force", "energy", "momentum", "snapshot", "force_snapshot",
+                       "peak_force", "peak_ke", "layer_velocity", "layer_contact_force"})
 #: observers read from Python between chunks (a Snapshot every k steps is a dump LAMMPS writes itself;
 #: at chosen times or at the end it is read from Python)
 _READ = SUPPORTED - {"snapshot"}
@@ -119,6 +119,8 @@ class _Observer:
         if "snapshot" in self.obs:
             self.out["u_history"] = np.zeros((1, count["snapshot"], n))
             self.out["v_history"] = np.zeros((1, count["snapshot"], n))
+        if "force_snapshot" in self.obs:
+            self.out["force_snapshot"] = np.zeros((1, count["force_snapshot"], n))
 
     def _layer_setup(self, count: dict) -> None:
         """Sphere counts per layer, output arrays, and the slot of each recorded layer pair."""
@@ -226,14 +228,30 @@ class _Observer:
         sums = self._sum_ranks(sums)
         self.out["layer_contact_force"][0, i] = sums / self.layer_count[list(layers)][:, None]
 
+    def _total_force(self, step: int, c: Contacts) -> np.ndarray:
+        """Total compressive force (3.3) per sphere [N] = |(sum_j |F_x|, sum_j |F_y|, sum_j |F_z|)| at ``step``,
+        on every rank (computed once per step however many observers read it)."""
+        if getattr(self, "_total_at", None) != step:
+            n = self.p.n
+            absf = np.abs(c.fxyz)
+            sums = np.empty((3, n))
+            for d in range(3):
+                sums[d] = np.bincount(c.pairs[:, 0], absf[:, d], n) + np.bincount(c.pairs[:, 1], absf[:, d], n)
+            self._total_at, self._total = step, np.sqrt(np.sum(self._sum_ranks(sums) ** 2, axis=0))
+        return self._total
+
     def _peak_force(self, i, step, v, c) -> None:
-        """Running peak of the total compressive force (3.3) = |(sum_j |F_x|, sum_j |F_y|, sum_j |F_z|)|."""
-        n = self.p.n
-        absf = np.abs(c.fxyz)
-        sums = np.empty((3, n))
-        for d in range(3):
-            sums[d] = np.bincount(c.pairs[:, 0], absf[:, d], n) + np.bincount(c.pairs[:, 1], absf[:, d], n)
-        self.peak.update(np.sqrt(np.sum(self._sum_ranks(sums) ** 2, axis=0)), step * self.dt)
+        """Running peak of the total compressive force (3.3)."""
+        self.peak.update(self._total_force(step, c), step * self.dt)
+
+    def _force_snapshot(self, i, step, v, c) -> None:
+        """The force map at ``step``, into the Result and (rank 0) as a frame of ``forces.dump``
+        (LAMMPS dump format: id type x y z fm; MDAnalysis and OVITO read it)."""
+        fm = self._total_force(step, c)
+        self.out["force_snapshot"][0, i] = fm
+        x = np.ctypeslib.as_array(self.lmp.gather_atoms("x", 1, 3)).reshape(self.p.n, 3)
+        if self.comm.rank == 0:
+            _append_force_frame(FORCE_DUMP_FILE, step, self.p, x, fm, first=(i == 0))
 
     def _sum_ranks(self, arr: np.ndarray) -> np.ndarray:
         """Element-wise sum of ``arr`` over ranks (buffer Allreduce; no copy on one rank)."""
@@ -250,6 +268,18 @@ class _Observer:
             self.out["peak_force"] = self.peak.value[None].copy()
             self.out["peak_force_time"] = self.peak.time[None].copy()
         return self.out
+
+
+def _append_force_frame(path, step: int, p: Particles, x: np.ndarray, fm: np.ndarray, first: bool) -> None:
+    """One frame of a LAMMPS-format dump: positions [m] and total compressive force fm [N] per atom."""
+    bounds = "".join(f"{lo:.17g} {hi:.17g}\n" for lo, hi in zip(p.box_lo, p.box_hi))
+    flags = " ".join("pp" if per else "ff" for per in p.periodic)
+    head = (f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{p.n}\nITEM: BOX BOUNDS {flags}\n{bounds}"
+            "ITEM: ATOMS id type x y z fm\n")
+    rows = np.column_stack([np.arange(1, p.n + 1), p.types + 1, x, fm])
+    with open(path, "w" if first else "a") as fh:
+        fh.write(head)
+        np.savetxt(fh, rows, fmt=["%d", "%d"] + ["%.17g"] * 4)
 
 
 def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdir=None, comm=None,
