@@ -54,7 +54,8 @@ def cmd_run(args) -> int:
     workdir = out / f"{scene.name}-lammps" if args.engine == "lammps" else None
     comm = _comm() if args.engine == "lammps" else None
     store = out / f"{scene.name}-members" if isinstance(scene, Ensemble) else None
-    result = run(scene, args.engine, workdir=workdir, comm=comm, progress=None, store=store)
+    result = run(scene, args.engine, workdir=workdir, comm=comm, progress=None, store=store,
+                 group_size=args.group_size)
     if _rank() == 0:
         path = result.save(out / f"{scene.name}.{args.engine}.h5")
         prov = result.provenance
@@ -71,7 +72,8 @@ def cmd_reproduce(args) -> int:
     if args.list or args.id is None:
         _say(listing())
         return 0
-    folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed, comm=_comm())
+    folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed, comm=_comm(),
+                            realizations=args.realizations, group_size=args.group_size)
     _say(f"{args.id}: wrote {folder / 'result.json'}, {folder / 'data.h5'} and figures in {folder}")
     return 0
 
@@ -86,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scene", help="scene file, e.g. inputs/ordered-chain.quick.toml")
     r.add_argument("--engine", choices=("lammps", "chain"), default="chain")
     r.add_argument("--out", default="results", help="output folder (default: ./results)")
+    r.add_argument("--group-size", type=int, default=None, metavar="K",
+                   help="LAMMPS ensembles under mpirun: groups of K ranks run members at the same time")
     r.set_defaults(func=cmd_run)
     x = sub.add_parser("reproduce", help="run an experiment of the catalog (--list shows them)")
     x.add_argument("id", nargs="?", help="experiment id")
@@ -95,6 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--full", action="store_true", help="thesis sizes")
     x.add_argument("--out", default="results", help="output folder (default: ./results)")
     x.add_argument("--seed", type=int, default=12345, help="seed of the random realizations")
+    x.add_argument("--realizations", type=int, default=None, metavar="N",
+                   help="ensemble size of the experiments that have one (default: the sizes file's)")
+    x.add_argument("--group-size", type=int, default=None, metavar="K",
+                   help="LAMMPS ensembles under mpirun: groups of K ranks run members at the same time")
     x.set_defaults(func=cmd_reproduce)
     return p
 

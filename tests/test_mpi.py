@@ -86,3 +86,38 @@ def test_lammps_ensemble_on_two_ranks_stores_members_once(tmp_path):
     for name in a.arrays:
         scale = max(np.max(np.abs(a[name])), 1e-300)
         assert np.max(np.abs(a[name] - b[name])) / scale < 1e-9, name
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(not MPIRUN.exists() and shutil.which("mpirun") is None, reason="no mpirun")
+def test_groups_of_one_rank_run_two_members_at_once_and_restart_only_what_is_missing(tmp_path):
+    # mpirun -np 2 --group-size 1: two LAMMPS runs at the same time (one per rank), the same ensemble as
+    # one rank running both (bit for bit: each member runs on one rank either way); then an
+    # interrupted ensemble (a member file lost) reruns that member only
+    scene = tmp_path / "ens.toml"
+    scene.write_text(ENSEMBLE.replace("realizations = 2", "realizations = 3"))
+    mpirun = str(MPIRUN) if MPIRUN.exists() else shutil.which("mpirun")
+    cli = [sys.executable, "-m", "granlammps.cli", "run", str(scene), "--engine", "lammps"]
+    one = subprocess.run(cli + ["--out", str(tmp_path / "one")], capture_output=True, text=True)
+    two = subprocess.run([mpirun, "-np", "2"] + cli + ["--out", str(tmp_path / "two"), "--group-size", "1"],
+                         capture_output=True, text=True, timeout=600)
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    a, b = Result.load(tmp_path / "one" / "ens.lammps.h5"), Result.load(tmp_path / "two" / "ens.lammps.h5")
+    assert b["layer_velocity"].shape[0] == 3
+    for name in a.arrays:
+        assert np.array_equal(a[name], b[name]), name
+    members = sorted((tmp_path / "two" / "ens-members").glob("*.h5"))
+    assert len(members) == 3
+    stamp = {m.name: m.stat().st_mtime_ns for m in members}
+    members[1].unlink()
+    again = subprocess.run([mpirun, "-np", "2"] + cli + ["--out", str(tmp_path / "two"), "--group-size", "1"],
+                           capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    after = {m.name: m.stat().st_mtime_ns for m in sorted((tmp_path / "two" / "ens-members").glob("*.h5"))}
+    assert set(after) == set(stamp)
+    assert [n for n in after if after[n] != stamp[n]] == [members[1].name]  # only the lost member ran again
+    c = Result.load(tmp_path / "two" / "ens.lammps.h5")
+    assert np.array_equal(c["layer_velocity"], a["layer_velocity"])
+    bad = subprocess.run([mpirun, "-np", "2"] + cli + ["--out", str(tmp_path / "bad"), "--group-size", "3"],
+                         capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "group_size" in bad.stderr

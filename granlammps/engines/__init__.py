@@ -24,7 +24,7 @@ ENGINES = ("chain", "lammps")
 
 
 def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None, store=None,
-        integrator: str = "rk4", kernel: str = "auto") -> Result:
+        integrator: str = "rk4", kernel: str = "auto", group_size: int | None = None) -> Result:
     """Run ``target`` (a ChainScene, a PackingScene or an Ensemble) on ``engine``.
 
     workdir: LAMMPS run folder (data file, deck, log; a temporary one if None).
@@ -32,11 +32,15 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     progress: a progress bar (None = only on a terminal for long runs; True/False).
     store: folder of finished ensemble members (written as they finish, reused on a rerun).
     integrator, kernel: chain engine only ("rk4" | "verlet"; "auto" | "numba" | "numpy").
+    group_size: LAMMPS ensembles only: split ``comm`` into groups of this many ranks (``comm.Split``),
+    each running its share of the members at the same time (default: one group of every rank).
     """
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
     if engine == "lammps":
         require(integrator == "rk4" or integrator == "verlet", "integrator", "rk4 or verlet", integrator)
     if isinstance(target, Ensemble):
+        if engine == "lammps":
+            return _run_lammps_ensemble(target, workdir, comm, progress, store, group_size)
         return _run_ensemble(target, engine, workdir, comm, progress, store, integrator, kernel)
     return _run_one(target, engine, workdir, comm, progress, integrator, kernel)
 
@@ -72,34 +76,67 @@ def _shared(ens: Ensemble) -> set[str]:
     return set(time_axes(obs, ens.span())) | {name for name, u in units(obs).items() if u == "1"}
 
 
-def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integrator, kernel) -> Result:
-    """Every member of ``ens``; finished members are loaded from ``store``, the others run and saved."""
-    rank = 0 if comm is None else comm.rank
+def _stored(ens: Ensemble, engine: str, store, comm) -> tuple[list, dict]:
+    """(member file paths, {k: Result} of the members already in ``store``); every rank of ``comm``
+    follows what its rank 0 (the writer) sees."""
     paths = [_member_path(store, ens, engine, k) for k in range(ens.realizations)]
     found = [p is not None and p.exists() for p in paths]
-    if comm is not None and comm.size > 1:  # every rank follows what rank 0 (the writer) sees
-        found = comm.bcast(found if rank == 0 else None, root=0)
-    done = {k: Result.load(p) for k, (p, ok) in enumerate(zip(paths, found)) if ok}
-    todo = [k for k in range(ens.realizations) if k not in done]
-    scene = ens.member(0)
-    if engine == "chain" and store is None:  # one batch, nothing to save per member: no split and restack
-        res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=ens.realizations, start=0)
-        res.provenance.update(members=ens.realizations, ensemble_seed=ens.seed)
-        return res
-    if engine == "chain" and todo:
-        batch = _contiguous(todo)
-        for start, count in batch:
-            res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=count, start=start)
-            for j in range(count):
-                done[start + j] = _member_of(res, j, _shared(ens))
-                _save(done[start + j], paths[start + j], rank)
-    for k in todo if engine == "lammps" else ():
-        member_dir = None if workdir is None else Path(workdir) / f"member-{k:04d}"
-        done[k] = _run_one(ens.member(k), "lammps", member_dir, comm, progress, integrator, kernel)
-        _save(done[k], paths[k], rank)
+    if comm is not None and comm.size > 1:
+        found = comm.bcast(found if comm.rank == 0 else None, root=0)
+    return paths, {k: Result.load(p) for k, (p, ok) in enumerate(zip(paths, found)) if ok}
+
+
+def _stacked(ens: Ensemble, done: dict) -> Result:
     res = Result.stack([done[k] for k in range(ens.realizations)], _shared(ens))
     res.provenance.update(members=ens.realizations, ensemble_seed=ens.seed)
     return res
+
+
+def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integrator, kernel) -> Result:
+    """Every member of a chain ensemble as one batch (the missing ones only, with a ``store``)."""
+    scene = ens.member(0)
+    if store is None:  # one batch, nothing to save per member: no split and restack
+        res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=ens.realizations, start=0)
+        res.provenance.update(members=ens.realizations, ensemble_seed=ens.seed)
+        return res
+    paths, done = _stored(ens, engine, store, comm)
+    todo = [k for k in range(ens.realizations) if k not in done]
+    rank = 0 if comm is None else comm.rank
+    for start, count in _contiguous(todo) if todo else ():
+        res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=count, start=start)
+        for j in range(count):
+            done[start + j] = _member_of(res, j, _shared(ens))
+            _save(done[start + j], paths[start + j], rank)
+    return _stacked(ens, done)
+
+
+def _run_lammps_ensemble(ens: Ensemble, workdir, comm, progress, store, group_size) -> Result:
+    """The members of ``ens`` in LAMMPS, in turn within each group of ``group_size`` ranks of ``comm``
+    (``comm.Split``), the groups at the same time; member k goes to group k mod (groups).  Each member
+    is saved by its group's rank 0 as soon as it finishes; every rank returns the whole ensemble."""
+    comm = world() if comm is None else comm
+    k = comm.size if group_size is None else group_size
+    require(isinstance(k, int) and k >= 1 and comm.size % k == 0, "group_size",
+            f"a divisor of the number of MPI ranks ({comm.size})", group_size)
+    paths, done = _stored(ens, "lammps", store, comm)
+    todo = [m for m in range(ens.realizations) if m not in done]
+    groups, color = comm.size // k, comm.rank // k
+    sub = comm if groups == 1 else comm.Split(color, comm.rank)
+    mine = {}
+    try:
+        for m in todo[color::groups]:
+            member_dir = None if workdir is None else Path(workdir) / f"member-{m:04d}"
+            mine[m] = _run_one(ens.member(m), "lammps", member_dir, sub, progress, "rk4", "auto")
+            _save(mine[m], paths[m], sub.rank)
+    finally:
+        if sub is not comm:
+            sub.Free()
+    if groups > 1:  # every rank gets every member (each group's rank 0 contributes its own)
+        for part in comm.allgather(mine if comm.rank % k == 0 else {}):
+            done.update(part)
+    else:
+        done.update(mine)
+    return _stacked(ens, done)
 
 
 def _contiguous(ks: list[int]) -> list[tuple[int, int]]:

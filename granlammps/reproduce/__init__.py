@@ -27,13 +27,16 @@ MODES = ("quick", "full")
 
 @dataclass
 class Context:
-    """What an experiment function gets: mode, seed, output folder, MPI communicator."""
+    """What an experiment function gets: mode, seed, output folder, MPI communicator; ``realizations``
+    (None: the sizes file's ensemble size) and ``group_size`` (ranks per LAMMPS ensemble group)."""
 
     id: str
     mode: str
     seed: int
     out: Path
     comm: object = None
+    realizations: int | None = None
+    group_size: int | None = None
 
     @property
     def quick(self) -> bool:
@@ -105,14 +108,18 @@ def listing() -> str:
     return "\n".join(lines)
 
 
-def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", seed: int = 12345, comm=None) -> Path:
+def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", seed: int = 12345, comm=None,
+                   realizations: int | None = None, group_size: int | None = None) -> Path:
     """Run experiment ``eid`` and write its files; returns ``out/eid``."""
     require(eid in DESCRIPTIONS, "experiment id", "one of `granlammps reproduce --list`", eid)
     reg = registry()
     require(eid in reg, "experiment id", f"implemented (see `granlammps reproduce --list`); {eid} is planned", eid)
     require(mode in MODES, "mode", f"one of {MODES}", mode)
+    require(realizations is None or (isinstance(realizations, int) and realizations >= 1), "--realizations",
+            "an integer >= 1", realizations)
     folder = Path(out) / eid
-    ctx = Context(id=eid, mode=mode, seed=seed, out=folder, comm=comm)
+    ctx = Context(id=eid, mode=mode, seed=seed, out=folder, comm=comm, realizations=realizations,
+                  group_size=group_size)
     t0 = time.perf_counter()
     report = reg[eid](ctx)
     wall = time.perf_counter() - t0
@@ -130,6 +137,8 @@ def _write(ctx: Context, report: Report, wall: float) -> None:
         "id": ctx.id, "mode": ctx.mode, "values": report.values, "thesis": report.thesis,
         "engine": report.engine, "wall_s": wall, "seed": ctx.seed, "notes": report.notes, "provenance": prov,
     }
+    if ctx.realizations is not None:
+        doc["realizations"] = ctx.realizations
     save_results(ctx.out / "data.h5", report.results, attrs={"values": report.values})
     for name, fig in report.figures.items():
         fig.savefig(ctx.out / f"{name}.png", dpi=130, bbox_inches="tight")
