@@ -15,7 +15,8 @@ error (7e-5 at 5e-7 s, benchmarks/lammps_overhead.py) is smaller still.
 
 Error of a run: per sphere |F - F_ref| / F_ref of the peak force (3.3), over
 the spheres whose reference peak is above 1 % of the map's maximum; its
-maximum and 99th percentile.  Steps saved: steps at 1e-8 s / steps at dt.
+maximum and 99th percentile, over all spheres and over the big spheres alone (the sites
+of every sq2d analysis).  Steps saved: steps at 1e-8 s / steps at dt.
 Goal (issue 10): >= 5x fewer steps at <= 1 % peak-force error.
 
 Writes <out>/sq2d_timestep.json and sq2d_timestep.png; members are stored in
@@ -71,7 +72,7 @@ def errors(peak: np.ndarray, ref: np.ndarray, passed: np.ndarray, active: float 
     keep = (ref > active * ref.max()) & passed
     rel = np.abs(peak[keep] - ref[keep]) / ref[keep]
     return {"max_rel_err": float(rel.max()), "p99_rel_err": float(np.percentile(rel, 99)),
-            "spheres_compared": int(keep.sum())}
+            "spheres_compared": int(keep.sum()), "spheres_above_1pct_err": int(np.sum(rel > 0.01))}
 
 
 def study(n: int, duration: float, out: Path) -> dict:
@@ -93,24 +94,31 @@ def study(n: int, duration: float, out: Path) -> dict:
               flush=True)
         ref = _run(base, DT_REF, REF_PEAK_SAMPLE_S, energy_s, store, work)
         passed = ref["peak_time"] < (1.0 - PASSED_MARGIN) * ref["duration_s"]
+        big = base.packing.kinds == 0
         rows = []
         for m in MULTIPLES:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # above the accuracy fraction on purpose (m > 1)
                 r = _run(base, m * dt_phys, peak_s, energy_s, store, work)
             row = {"multiple": m, "dt_s": r["dt_s"], "steps": r["steps"], "steps_saved": ref["steps"] / r["steps"],
-                   "wall_s": r["wall_s"], "energy_rel_drift": r["energy_rel_drift"], **errors(r["peak"], ref["peak"], passed)}
+                   "wall_s": r["wall_s"], "energy_rel_drift": r["energy_rel_drift"], **errors(r["peak"], ref["peak"], passed),
+                   "big_spheres": errors(r["peak"], ref["peak"], passed & big)}
             rows.append(row)
             print(f"  {m} x dt_phys = {r['dt_s']:.3g} s: {row['steps_saved']:.1f}x fewer steps, "
                   f"peak-force error max {row['max_rel_err']:.2e}, p99 {row['p99_rel_err']:.2e}, "
-                  f"energy drift {row['energy_rel_drift']:.1e}", flush=True)
+                  f"({row['spheres_above_1pct_err']} of {row['spheres_compared']} spheres above 1 %; big spheres: max "
+                  f"{row['big_spheres']['max_rel_err']:.2e}), energy drift {row['energy_rel_drift']:.1e}", flush=True)
         ok = [r for r in rows if r["max_rel_err"] <= 0.01]
         best = max(ok, key=lambda r: r["steps_saved"]) if ok else None
+        ok_big = [r for r in rows if r["big_spheres"]["max_rel_err"] <= 0.01]
         doc["eps"][f"{eps:g}"] = {
             "dt_phys_s": dt_phys, "reference": {"steps": ref["steps"], "wall_s": ref["wall_s"],
                                                 "energy_rel_drift": ref["energy_rel_drift"]},
             "runs": rows, "largest_steps_saved_at_1pct": None if best is None else best["steps_saved"],
+            "largest_steps_saved_at_1pct_big_spheres": max((r["steps_saved"] for r in ok_big), default=None),
             "goal_met_at_physics_dt": bool(rows[0]["steps_saved"] >= 5 and rows[0]["max_rel_err"] <= 0.01),
+            "goal_met_at_physics_dt_big_spheres": bool(rows[0]["steps_saved"] >= 5
+                                                       and rows[0]["big_spheres"]["max_rel_err"] <= 0.01),
         }
     doc["goal"] = ">= 5x fewer steps than dt = 1e-8 s at <= 1 % peak-force error (max over spheres)"
     return doc
@@ -154,8 +162,9 @@ def main(argv=None) -> int:
     for eps, d in doc["eps"].items():
         r = d["runs"][0]
         print(f"eps = {eps}: physics dt {d['dt_phys_s']:.3g} s -> {r['steps_saved']:.1f}x fewer steps than 1e-8 s at "
-              f"max peak-force error {r['max_rel_err']:.2e} (goal met: {d['goal_met_at_physics_dt']}); largest saving "
-              f"at <= 1 %: {d['largest_steps_saved_at_1pct']}")
+              f"max peak-force error {r['max_rel_err']:.2e} (goal met: {d['goal_met_at_physics_dt']}; on big spheres "
+              f"{r['big_spheres']['max_rel_err']:.2e}, met: {d['goal_met_at_physics_dt_big_spheres']}); largest saving "
+              f"at <= 1 %: {d['largest_steps_saved_at_1pct']} (big spheres: {d['largest_steps_saved_at_1pct_big_spheres']})")
     return 0
 
 

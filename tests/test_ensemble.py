@@ -100,3 +100,16 @@ def test_lammps_members_run_in_turn_and_are_stored(tmp_path):
     for m in range(2):  # each member conserves energy (velocity Verlet, measured ~1e-7)
         e = res["ke"][m] + res["pe"][m]
         assert np.max(np.abs(e - e[0])) / e[0] < 1e-5
+
+
+def test_a_larger_ensemble_reuses_the_members_a_smaller_one_stored(tmp_path, monkeypatch):
+    small = g.Ensemble(_chain(), realizations=2, seed=8)
+    g.run(small, "chain", store=tmp_path)
+    calls = []
+    import granlammps.engines.chain as chain_engine
+
+    real = chain_engine.run_chain
+    monkeypatch.setattr(chain_engine, "run_chain", lambda *a, **k: calls.append((a[1], a[2])) or real(*a, **k))
+    large = g.run(g.Ensemble(_chain(), realizations=4, seed=8), "chain", store=tmp_path)
+    assert calls == [(2, 2)]  # members 2 and 3 only (count 2, start 2)
+    assert np.array_equal(large["peak_force"][:2], g.run(small, "chain")["peak_force"])

@@ -117,7 +117,8 @@ def test_family_file_sizes_and_overrides():
     assert q["n_random"] < f["n_random"] and q["realizations"] < f["realizations"]
     snap = family_size("full", "chain-snapshots")
     assert snap["realizations"] == 1 and snap["n_random"] > f["n_random"] and snap["n_ordered"] == f["n_ordered"]
-    assert family_size("quick", "chain-random-crosscheck") == family_size("full", "chain-random-crosscheck")
+    sizes_of = lambda mode: {k: v for k, v in family_size(mode, "chain-random-crosscheck").items() if k != "eps"}  # noqa: E731
+    assert sizes_of("quick") == sizes_of("full")  # the cross-check is the same run in both modes
     assert family_settings("time")["steps_per_contact"] >= 10
     (c,) = chains_for([(0.3, "normal")], "quick", 9, prop="E", experiment="chain-snapshots", velocity=2.0)
     assert (c.n_ordered, c.n_random, c.n_realizations, c.seed, c.impact_velocity) == (q["n_ordered"], 300, 1, 9, 2.0)

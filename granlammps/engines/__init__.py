@@ -7,7 +7,8 @@ layer l = bead l).  An :class:`~granlammps.scene.ensemble.Ensemble` runs all
 its members: as one batch on the chain engine, in turn in LAMMPS; the Result's
 leading axis is the member.  With ``store=DIR`` each member's result is written
 to DIR as soon as it is finished, and found there (not run again) on a rerun of
-the same ensemble (same scene, members, seed, engine and package version).
+the same scene and seed (same engine and package version): a larger ensemble reuses the members a
+smaller one finished.
 """
 from __future__ import annotations
 
@@ -66,7 +67,9 @@ def _run_one(scene, engine, workdir, comm, progress, integrator, kernel, count=1
 def _member_path(store, ens: Ensemble, engine: str, k: int) -> Path | None:
     if store is None:
         return None
-    tag = hashlib.sha1(f"{__version__}|{engine}|{ens.fingerprint()}".encode()).hexdigest()[:12]
+    # keyed by the member (scene, seed, index), not by the ensemble's size: a larger ensemble reuses
+    # the members a smaller one of the same scene and seed finished
+    tag = hashlib.sha1(f"{__version__}|{engine}|{ens.scene.fingerprint()}|{ens.seed}".encode()).hexdigest()[:12]
     return Path(store) / f"{ens.name}-{engine}-{tag}-m{k:04d}.h5"
 
 

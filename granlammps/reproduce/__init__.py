@@ -21,7 +21,7 @@ from granlammps.reproduce.catalog import ENTRIES
 DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
 _REGISTRY: dict[str, Callable] = {}
 #: Modules that register experiments (imported on first use).
-_MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence", "plane_waves", "angular", "angular_two_layer")
+_MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence", "plane_waves", "angular", "angular_two_layer", "point_impact", "point_snapshots")
 MODES = ("quick", "full")
 
 
@@ -140,8 +140,11 @@ def _write(ctx: Context, report: Report, wall: float) -> None:
     if ctx.realizations is not None:
         doc["realizations"] = ctx.realizations
     save_results(ctx.out / "data.h5", report.results, attrs={"values": report.values})
+    import matplotlib.pyplot as plt
+
     for name, fig in report.figures.items():
         fig.savefig(ctx.out / f"{name}.png", dpi=130, bbox_inches="tight")
+        plt.close(fig)
     _atomic_text(ctx.out / "result.json", json.dumps(doc, indent=2, default=_jsonable) + "\n")
 
 
