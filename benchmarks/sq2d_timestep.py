@@ -101,7 +101,8 @@ def study(n: int, duration: float, out: Path) -> dict:
                 warnings.simplefilter("ignore")  # above the accuracy fraction on purpose (m > 1)
                 r = _run(base, m * dt_phys, peak_s, energy_s, store, work)
             row = {"multiple": m, "dt_s": r["dt_s"], "steps": r["steps"], "steps_saved": ref["steps"] / r["steps"],
-                   "wall_s": r["wall_s"], "energy_rel_drift": r["energy_rel_drift"], **errors(r["peak"], ref["peak"], passed),
+                   "wall_s": r["wall_s"], "energy_rel_drift": r["energy_rel_drift"],
+                   **errors(r["peak"], ref["peak"], passed),
                    "big_spheres": errors(r["peak"], ref["peak"], passed & big)}
             rows.append(row)
             print(f"  {m} x dt_phys = {r['dt_s']:.3g} s: {row['steps_saved']:.1f}x fewer steps, "
@@ -164,7 +165,8 @@ def main(argv=None) -> int:
         print(f"eps = {eps}: physics dt {d['dt_phys_s']:.3g} s -> {r['steps_saved']:.1f}x fewer steps than 1e-8 s at "
               f"max peak-force error {r['max_rel_err']:.2e} (goal met: {d['goal_met_at_physics_dt']}; on big spheres "
               f"{r['big_spheres']['max_rel_err']:.2e}, met: {d['goal_met_at_physics_dt_big_spheres']}); largest saving "
-              f"at <= 1 %: {d['largest_steps_saved_at_1pct']} (big spheres: {d['largest_steps_saved_at_1pct_big_spheres']})")
+              f"at <= 1 %: {d['largest_steps_saved_at_1pct']} "
+              f"(big spheres: {d['largest_steps_saved_at_1pct_big_spheres']})")
     return 0
 
 

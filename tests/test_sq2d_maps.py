@@ -30,7 +30,7 @@ def test_every_id_writes_its_files_and_common_values(out):
         v = doc["values"]
         assert set(v["energy_rel_drift"]) == keys and set(v["boundary_time_s"]) == keys
         for e in keys:
-            assert len(v["energy_rel_drift"][e]) == sz["realizations"]
+            assert len(v["energy_rel_drift"][e]) == (1 if e == "0" else sz["realizations"])  # eps = 0: one run
             assert max(v["energy_rel_drift"][e]) < 2e-4  # measured 1.6e-5 (eps = 0)
             # the front reaches the nearest edge (0.195 m) at ~0.30-0.32 ms (measured), within the run
             assert all(1e-4 < t < sz["duration_s"] for t in v["boundary_time_s"][e])

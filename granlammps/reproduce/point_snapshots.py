@@ -271,14 +271,14 @@ def sq2d_silent(ctx: Context) -> Report:
     values, results, profiles = silent_values(ctx)
     sz = sizes(FAMILY, ctx.mode)
     notes = [IMPACT_NOTE,
-             f"one realization per eps (seed {ctx.seed}, realization 0); the four quadrants' diagonals are four samples "
-             "(mean and standard error)",
+             f"one realization per eps (seed {ctx.seed}, realization 0); the four quadrants' diagonals are four "
+             "samples (mean and standard error)",
              f"tau = thesis tau x {values['tau_scale']:g} (quick: quick duration / full duration, so that 887 maps to "
              "the end of the quick run; full: the thesis' tau); t = tau / (k_bb sqrt(R_b) / m_0b)^(1/2)",
              "silent region (granlammps.analysis.silent): front = farthest big sphere on the diagonal above 1 % of the "
              "profile's max; leading pulse = first local maximum inward from the front; the pulse extends inward while "
-             "F >= 20 % of it; silent_extent_big_spheres = the consecutive big spheres behind that with F < 20 % of the "
-             "leading pulse",
+             "F >= 20 % of it; silent_extent_big_spheres = the consecutive big spheres behind that with F < 20 % of "
+             "the leading pulse",
              BOUNDARY_NOTE + "; after_boundary: the snapshot comes later than that (the wave has reached the edge "
              "somewhere, first along the axes, where it is fastest: the diagonal itself is reached later)"]
     return Report(values=values, results=results, engine="lammps", notes=notes,

@@ -38,9 +38,11 @@ def point_impact_ensemble(mode: str, eps: float, observers_for=lambda dt: (), se
                           realizations: int | None = None) -> Ensemble:
     """The ensemble of ``eps`` at the sizes of ``mode``; dt from the dt rule over every member;
     ``observers_for(dt)`` gives the observers (sample intervals in steps depend on dt);
-    ``realizations`` overrides the file's count (a smaller machine)."""
+    ``realizations`` overrides the file's count (a smaller machine).  The ordered packing
+    (eps = 0) has one member: every realization of it is the same run."""
     sz = sizes(FAMILY, mode)
     n_real = sz["realizations"] if realizations is None else realizations
+    n_real = 1 if eps == 0 else n_real
     base = point_impact_scene(sz["n"], eps, sz["duration_s"], seed=seed, R_b=sz["R_b_m"],
                               speed=sz["impact_speed_m_per_s"], mat=sz["material"])
     dt = suggest_dt(Ensemble(base, realizations=n_real, seed=seed))
