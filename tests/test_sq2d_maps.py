@@ -13,8 +13,8 @@ IDS = ("sq2d-decay", "sq2d-contours", "sq2d-directions", "sq2d-alpha-theta")
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    root = tmp_path_factory.mktemp("sq2d")
+def out(sq2d_out):
+    root = sq2d_out
     docs = {}
     for eid in IDS:
         folder = run_experiment(eid, "quick", root)

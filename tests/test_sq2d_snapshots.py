@@ -18,8 +18,8 @@ IDS = ("sq2d-snapshots", "sq2d-silent", "sq2d-ke")
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    root = tmp_path_factory.mktemp("sq2d-time")
+def out(sq2d_out):
+    root = sq2d_out
     docs = {}
     for eid in IDS:
         folder = run_experiment(eid, "quick", root, realizations=1 if eid == "sq2d-ke" else None)

@@ -27,12 +27,11 @@ from granlammps.analysis.quadrants import (REACHED, boundary_ring, boundary_time
                                            settled, unaffected)
 from granlammps.analysis.rays import diagonal_sites, ray_sites
 from granlammps.errors import require
-from granlammps.observe import Energy, Every, PeakForce
 from granlammps.plots import new_figure
 from granlammps.reproduce import Context, Report, register
 from granlammps.results import Result
 from granlammps.scene.files import sizes
-from granlammps.scene.point_impact import FAMILY, point_impact_ensemble
+from granlammps.scene.point_impact import FAMILY, peak_energy_observers, point_impact_ensemble
 
 #: index (0-based) of the big sphere of the eps = 0 diagonal that normalises every profile
 REF_SPHERE = 4
@@ -55,15 +54,9 @@ NOTES = [
 ]
 
 
-def observers_for(sz: dict):
-    """The family's observers at time step dt: PeakForce (refined) and Energy at the file's sample times."""
-    return lambda dt: (PeakForce(Every(round(sz["peak_sample_s"] / dt)), refine=True),
-                       Energy(Every(round(sz["energy_sample_s"] / dt))))
-
-
 def ensemble_result(ctx: Context, sz: dict, eps: float) -> tuple[object, Result]:
     """(ensemble, Result) of ``eps``; members stored in ``<out>/cache`` and reused by every sq2d id."""
-    ens = point_impact_ensemble(ctx.mode, eps, observers_for(sz), seed=ctx.seed,
+    ens = point_impact_ensemble(ctx.mode, eps, peak_energy_observers(sz), seed=ctx.seed,
                                 realizations=getattr(ctx, "realizations", None))
     res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=ctx.out / f"lammps-eps{eps:g}",
               group_size=getattr(ctx, "group_size", None))

@@ -29,22 +29,13 @@ import numpy as np
 from granlammps import run
 from granlammps.analysis import ensemble_energy, quadrants, silent
 from granlammps.analysis.drift import energy_drift
-from granlammps.observe import At, Energy, Every, ForceSnapshot, PeakForce
+from granlammps.observe import At, ForceSnapshot
 from granlammps.reproduce import Context, Report, register
 from granlammps.scene.files import sizes
-from granlammps.scene.point_impact import FAMILY, point_impact_ensemble, tau_per_s
+from granlammps.scene.point_impact import FAMILY, peak_energy_observers, point_impact_ensemble, tau_per_s
 
 IMPACT_NOTE = ("impact: the four big spheres around the central intruder start at |V0| = sqrt2 m/s along the "
                "diagonals, pointing away from the centre (our reading of the lost figure)")
-
-
-def peak_energy_observers(sz: dict):
-    """observers_for(dt) of the sq2d peak-force ensembles: PeakForce every peak_sample_s (refined) and
-    Energy every energy_sample_s (the same in every sq2d-* id, so the ensemble store shares the runs)."""
-    def observers_for(dt: float):
-        return (PeakForce(Every(round(sz["peak_sample_s"] / dt)), refine=True),
-                Energy(Every(round(sz["energy_sample_s"] / dt))))
-    return observers_for
 
 
 def silent_taus(mode: str) -> tuple[list[float], float]:

@@ -51,6 +51,19 @@ def point_impact_ensemble(mode: str, eps: float, observers_for=lambda dt: (), se
     return Ensemble(scene, realizations=n_real, seed=seed)
 
 
+def peak_energy_observers(sz: dict):
+    """``observers_for(dt)`` of the sq2d ensembles: the peak force (3.3) sampled every ``peak_sample_s``
+    and refined by a parabola, and the energy every ``energy_sample_s`` (``sz``: the family's sizes).
+    Every sq2d-* id uses these, so the ensemble store shares their runs."""
+    from granlammps.observe import Energy, Every, PeakForce
+
+    def observers_for(dt: float):
+        return (PeakForce(Every(round(sz["peak_sample_s"] / dt)), refine=True),
+                Energy(Every(round(sz["energy_sample_s"] / dt))))
+
+    return observers_for
+
+
 def tau_per_s(R_b: float = 5e-3, mat: str = "steel") -> float:
     """tau / t = (k_bb sqrt(R_b) / m_0b)^{1/2} [1/s] (SPEC.md §3 normalised time)."""
     from granlammps.physics import contact
