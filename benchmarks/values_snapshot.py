@@ -90,8 +90,11 @@ def compare(path: Path, ids: list[str], work: Path, resume: bool = False) -> dic
     if not resume:
         new_path.unlink(missing_ok=True)
     new = record(new_path, ids, work)
-    report = {"identical": 0, "changed": {}, "missing": [], "errors": {}}
+    report = {"identical": 0, "changed": {}, "missing": [], "errors": {}, "new_ids": []}
     for eid in ids:
+        if eid not in old:  # implemented after the snapshot was recorded: nothing to compare with
+            report["new_ids"].append(eid)
+            continue
         if "error" in new.get(eid, {}) or "error" in old.get(eid, {}):
             report["errors"][eid] = [old.get(eid, {}).get("error"), new.get(eid, {}).get("error")]
             continue
@@ -109,7 +112,8 @@ def compare(path: Path, ids: list[str], work: Path, resume: bool = False) -> dic
                 report["changed"][key] = {"old": a[key], "new": b[key], "rel": rel}
     _atomic_json(path.with_suffix(".compare.json"), report)
     print(f"identical: {report['identical']}, changed: {len(report['changed'])}, "
-          f"missing: {len(report['missing'])}, errors: {len(report['errors'])}")
+          f"missing: {len(report['missing'])}, errors: {len(report['errors'])}, "
+          f"new ids (not in the snapshot): {report['new_ids']}")
     for key, d in report["changed"].items():
         print(f"  {key}: {d['old']} -> {d['new']} (rel {d['rel']})")
     for key in report["missing"]:
