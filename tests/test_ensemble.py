@@ -97,9 +97,9 @@ def test_lammps_members_run_in_turn_and_are_stored(tmp_path):
     assert not np.array_equal(res["layer_velocity"][0], res["layer_velocity"][1])
     again = g.run(ens, "lammps", store=tmp_path / "store")
     assert np.array_equal(again["ke"], res["ke"])
-    for m in range(2):  # each member conserves energy (velocity Verlet, measured ~1e-7)
+    for m in range(2):  # each member conserves energy (velocity Verlet, measured 5.6e-7 and 7.6e-7)
         e = res["ke"][m] + res["pe"][m]
-        assert np.max(np.abs(e - e[0])) / e[0] < 1e-5
+        assert np.max(np.abs(e - e[0])) / e[0] < 8e-6
 
 
 def test_a_larger_ensemble_reuses_the_members_a_smaller_one_stored(tmp_path, monkeypatch):
