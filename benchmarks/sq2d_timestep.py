@@ -77,7 +77,6 @@ def errors(peak: np.ndarray, ref: np.ndarray, passed: np.ndarray, active: float 
 
 def study(n: int, duration: float, out: Path) -> dict:
     from granlammps.physics.timestep import suggest_dt
-    from granlammps.scene.ensemble import Ensemble
     from granlammps.scene.files import sizes
     from granlammps.scene.point_impact import point_impact_scene
 
@@ -87,7 +86,7 @@ def study(n: int, duration: float, out: Path) -> dict:
     doc = {"n": n, "duration_s": duration, "dt_ref_s": DT_REF, "multiples": list(MULTIPLES), "eps": {}}
     for eps in EPS:
         base = point_impact_scene(n, eps, duration, seed=12345)
-        dt_phys = suggest_dt(Ensemble(base, realizations=1, seed=12345))
+        dt_phys = suggest_dt(base.bound_table())  # the dt of point_impact_ensemble
         base = replace(base, dt=dt_phys, steps=max(1, int(round(duration / dt_phys))))
         doc["spheres"] = base.packing.n
         print(f"eps = {eps}: {base.packing.n} spheres, dt_phys = {dt_phys:.4g} s; reference dt = {DT_REF} s",

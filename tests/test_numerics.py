@@ -151,3 +151,25 @@ def test_tiny_intruder_dimer_runs_stably_at_its_suggested_dt():
     assert np.max(np.abs(e - e[0])) / e[0] < 5e-9  # measured 4.7e-10 over 65 534 steps (benchmarks/stability.py)
     with pytest.raises(ScenarioError, match="chain.stiffness.*--engine chain"):
         run(scene, "lammps")
+
+
+@pytest.mark.parametrize("eps", [0.0, 0.6])
+def test_point_impact_dt_bounds_every_member_and_ignores_the_ensemble_size(eps):
+    """The sq2d dt comes from the mass bounds (PackingScene.bound_table): at or below each member's own
+    dt rule, exactly that rule for the ordered packing, and the same for 2 or 9 members (so a larger
+    ensemble reuses a smaller one's stored members: same member fingerprints)."""
+    from granlammps.scene.point_impact import point_impact_ensemble
+
+    small = point_impact_ensemble("quick", eps, realizations=2)
+    large = point_impact_ensemble("quick", eps, realizations=9)
+    assert small.scene.dt == large.scene.dt
+    last = small.realizations - 1  # the ordered packing has one member
+    assert small.member(last).fingerprint() == large.member(last).fingerprint()
+    own = [suggest_dt(large.member(k).contact_table()) for k in range(large.realizations)]
+    if eps == 0:
+        assert large.realizations == 1 and large.scene.dt == own[0]
+    else:
+        assert large.scene.dt <= min(own)
+        # measured: 0.9936 of the smallest member's own dt (the bound puts 1 + eps on the struck spheres'
+        # energy and 1 - eps on every mass; 3121 spheres' lightest draw sits within 1e-3 of 1 - eps)
+        assert large.scene.dt > 0.9 * min(own)

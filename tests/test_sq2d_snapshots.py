@@ -39,7 +39,7 @@ def test_snapshots_dump_reads_back_and_front_position(out):
     root, docs = out
     v = docs["sq2d-snapshots"]["values"]
     for eps in ("0", "0.2", "0.6", "0.8"):
-        assert (root / "sq2d-force-maps" / f"eps{eps}" / "member-0000" / "forces.dump").exists()
+        assert (root / "sq2d-runs" / f"eps{eps}" / "member-0000" / "forces.dump").exists()
         assert v["dump_readback_max_rel_diff"][eps] < 1e-12  # measured 0: %.17g text round-trips
         assert v["energy_rel_drift"][eps] < 2e-4  # measured 2e-6 .. 1.6e-5
         # the front reaches the edge (first along the axes, ~620 m/s) after ~0.3 ms of the 0.6 ms run

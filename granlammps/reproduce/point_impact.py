@@ -31,7 +31,7 @@ from granlammps.plots import new_figure
 from granlammps.reproduce import Context, Report, register
 from granlammps.results import Result
 from granlammps.scene.files import sizes
-from granlammps.scene.point_impact import FAMILY, peak_energy_observers, point_impact_ensemble
+from granlammps.scene.point_impact import FAMILY, point_impact_ensemble, runs_folder, sq2d_observers
 
 #: index (0-based) of the big sphere of the eps = 0 diagonal that normalises every profile
 REF_SPHERE = 4
@@ -56,10 +56,10 @@ NOTES = [
 
 def ensemble_result(ctx: Context, sz: dict, eps: float) -> tuple[object, Result]:
     """(ensemble, Result) of ``eps``; members stored in ``<out>/cache`` and reused by every sq2d id."""
-    ens = point_impact_ensemble(ctx.mode, eps, peak_energy_observers(sz), seed=ctx.seed,
-                                realizations=getattr(ctx, "realizations", None))
-    res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=ctx.out / f"lammps-eps{eps:g}",
-              group_size=getattr(ctx, "group_size", None))
+    ens = point_impact_ensemble(ctx.mode, eps, sq2d_observers(ctx.mode), seed=ctx.seed,
+                                realizations=ctx.realizations)
+    res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=runs_folder(ctx.out.parent, eps),
+              group_size=ctx.group_size)
     return ens, res
 
 

@@ -29,29 +29,13 @@ import numpy as np
 from granlammps import run
 from granlammps.analysis import ensemble_energy, quadrants, silent
 from granlammps.analysis.drift import energy_drift
-from granlammps.observe import At, ForceSnapshot
 from granlammps.reproduce import Context, Report, register
 from granlammps.scene.files import sizes
-from granlammps.scene.point_impact import FAMILY, peak_energy_observers, point_impact_ensemble, tau_per_s
+from granlammps.scene.point_impact import (FAMILY, point_impact_ensemble, runs_folder, silent_taus, sq2d_observers,
+                                           tau_per_s)
 
 IMPACT_NOTE = ("impact: the four big spheres around the central intruder start at |V0| = sqrt2 m/s along the "
                "diagonals, pointing away from the centre (our reading of the lost figure)")
-
-
-def silent_taus(mode: str) -> tuple[list[float], float]:
-    """(tau of the silent snapshots in ``mode``, the scale applied to the thesis' tau): full mode the
-    thesis' tau; quick mode tau x (quick duration / full duration)."""
-    sz = sizes(FAMILY, mode, "sq2d-silent")
-    scale = sz["duration_s"] / sizes(FAMILY, "full")["duration_s"]
-    return [float(t) * scale for t in sz["tau"]], scale
-
-
-def map_times(mode: str) -> tuple[float, ...]:
-    """Times [s] of the force maps: the snapshot time and the silent times (the last clipped to the run)."""
-    sz = sizes(FAMILY, mode)
-    taus, _ = silent_taus(mode)
-    times = [sz["snapshot_s"]] + [min(t / tau_per_s(sz["R_b_m"], sz["material"]), sz["duration_s"]) for t in taus]
-    return tuple(sorted(set(times)))
 
 
 def map_eps(mode: str) -> list[float]:
@@ -61,26 +45,25 @@ def map_eps(mode: str) -> list[float]:
     return sorted(set(map(float, a)) | set(map(float, b)))
 
 
-def _run(ctx: Context, eps: float, observers_for, realizations, workdir: Path):
-    ens = point_impact_ensemble(ctx.mode, eps, observers_for, seed=ctx.seed, realizations=realizations)
-    res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=workdir,
-              group_size=getattr(ctx, "group_size", None))
+def _run(ctx: Context, eps: float, realizations):
+    """(ensemble, Result) of ``eps`` with the sq2d observers; members in ``<out>/cache``, run folders in
+    :func:`map_folder`."""
+    ens = point_impact_ensemble(ctx.mode, eps, sq2d_observers(ctx.mode), seed=ctx.seed, realizations=realizations)
+    res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=map_folder(ctx, eps),
+              group_size=ctx.group_size)
     return ens, res
 
 
 def force_map_run(ctx: Context, eps: float):
-    """(ensemble, Result) of the one-realization force-map run of ``eps``: peak force and energy as in
-    the ensembles, plus ForceSnapshot at :func:`map_times`; its forces.dump in :func:`map_folder`."""
-    sz = sizes(FAMILY, ctx.mode)
-    peak_energy = peak_energy_observers(sz)
-    times = map_times(ctx.mode)
-    reals = sizes(FAMILY, ctx.mode, "sq2d-snapshots")["realizations"]
-    return _run(ctx, eps, lambda dt: peak_energy(dt) + (ForceSnapshot(At(times)),), reals, map_folder(ctx, eps))
+    """(ensemble, Result) of the force-map run of ``eps`` (``[sq2d-snapshots] realizations``): member 0 of
+    the sq2d ensemble (same observers, same dt), so the store shares it with every sq2d id; its
+    forces.dump in :func:`map_folder`."""
+    return _run(ctx, eps, sizes(FAMILY, ctx.mode, "sq2d-snapshots")["realizations"])
 
 
 def map_folder(ctx: Context, eps: float) -> Path:
-    """Run folder of the force-map run of ``eps`` (shared by sq2d-snapshots and sq2d-silent)."""
-    return ctx.out.parent / "sq2d-force-maps" / f"eps{eps:g}"
+    """Run folder of the sq2d runs of ``eps`` (every sq2d id's; member-k/forces.dump holds the maps)."""
+    return runs_folder(ctx.out.parent, eps)
 
 
 def run_facts(ens, res) -> tuple[float, float, np.ndarray]:
@@ -288,7 +271,7 @@ def ke_values(ctx: Context) -> tuple[dict, dict, dict]:
                          "realizations")}
     results, curves = {}, {}
     for eps in map(float, sz["eps"]):
-        ens, res = _run(ctx, eps, peak_energy_observers(sz), ctx.realizations, ctx.out / f"lammps-eps{eps:g}")
+        ens, res = _run(ctx, eps, ctx.realizations)
         key = f"{eps:g}"
         time = np.asarray(res["time"] if "time" in res.arrays else res["ke_time"])
         drift, tb, per_member = run_facts(ens, res)

@@ -59,6 +59,11 @@ class MassRandomness:
         check_eps(self.eps)
         require(self.dist in ("uniform", "normal"), "randomness.dist", "'uniform' or 'normal'", self.dist)
 
+    def bounds(self) -> tuple[float, float]:
+        """(smallest, largest) mass factor any draw can take: 1 -/+ eps (the normal law is truncated
+        at 3 sigma = eps)."""
+        return 1.0 - self.eps, 1.0 + self.eps
+
 
 @dataclass
 class PackingScene:
@@ -160,3 +165,18 @@ class PackingScene:
         if self.impact.kind == "point":
             energy *= 2.0
         return ContactTable(masses=m[None], pairs=((i, j, k[None], np.zeros((1, len(i)))),), energy=np.array([energy]))
+
+    def bound_table(self):
+        """The time-step rule's view of every realization the randomness can draw: every sphere at the
+        lightest mass the distribution allows (m0 (1 - eps)), the energy bound at the heaviest struck
+        sphere (m0 (1 + eps)).  The contact time (~ mu^1/2 E^-1/10) and the stability limit
+        (~ (m / E^1/5)^1/2) only fall as masses fall and the energy rises, so its dt is below every
+        member's; it does not depend on which or how many realizations, so a larger ensemble reuses
+        the stored members of a smaller one."""
+        from dataclasses import replace
+
+        from granlammps.physics.timestep import ContactTable
+
+        lo, hi = self.randomness.bounds()
+        tab = replace(self, randomness=MassRandomness(dist=self.randomness.dist)).contact_table()
+        return ContactTable(masses=tab.masses * lo, pairs=tab.pairs, energy=tab.energy * hi)

@@ -2,8 +2,10 @@
 
 :func:`point_impact_scene` builds one realization, :func:`point_impact_ensemble`
 the ensemble of a degree of randomness ``eps`` at the sizes of ``inputs/sq2d.toml``
-(quick or full), with its time step from the one dt rule over all members.  What is
-recorded is the caller's (observers).  SI units.
+(quick or full), with its time step from the one dt rule applied to the bounds of the mass
+distribution (:meth:`PackingScene.bound_table`): the same dt for any number of realizations,
+so members stored by a smaller ensemble serve a larger one.  :func:`sq2d_observers` is what
+every sq2d-* reproduction records, so that they all share one store.  SI units.
 """
 from __future__ import annotations
 
@@ -36,7 +38,7 @@ def point_impact_scene(n: int, eps: float, duration: float, observers=(), seed: 
 
 def point_impact_ensemble(mode: str, eps: float, observers_for=lambda dt: (), seed: int = 12345,
                           realizations: int | None = None) -> Ensemble:
-    """The ensemble of ``eps`` at the sizes of ``mode``; dt from the dt rule over every member;
+    """The ensemble of ``eps`` at the sizes of ``mode``; dt from the dt rule at the mass bounds;
     ``observers_for(dt)`` gives the observers (sample intervals in steps depend on dt);
     ``realizations`` overrides the file's count (a smaller machine).  The ordered packing
     (eps = 0) has one member: every realization of it is the same run."""
@@ -45,23 +47,51 @@ def point_impact_ensemble(mode: str, eps: float, observers_for=lambda dt: (), se
     n_real = 1 if eps == 0 else n_real
     base = point_impact_scene(sz["n"], eps, sz["duration_s"], seed=seed, R_b=sz["R_b_m"],
                               speed=sz["impact_speed_m_per_s"], mat=sz["material"])
-    dt = suggest_dt(Ensemble(base, realizations=n_real, seed=seed))
+    dt = suggest_dt(base.bound_table())
     scene = replace(base, dt=dt, steps=max(1, int(round(sz["duration_s"] / dt))), observers=())
     scene = replace(scene, observers=tuple(observers_for(dt)))
     return Ensemble(scene, realizations=n_real, seed=seed)
 
 
-def peak_energy_observers(sz: dict):
-    """``observers_for(dt)`` of the sq2d ensembles: the peak force (3.3) sampled every ``peak_sample_s``
-    and refined by a parabola, and the energy every ``energy_sample_s`` (``sz``: the family's sizes).
-    Every sq2d-* id uses these, so the ensemble store shares their runs."""
-    from granlammps.observe import Energy, Every, PeakForce
+def sq2d_observers(mode: str):
+    """``observers_for(dt)`` of every sq2d ensemble of ``mode``: the peak force (3.3) sampled every
+    ``peak_sample_s`` and refined by a parabola, the energy every ``energy_sample_s``, and per-sphere
+    force maps (:class:`ForceSnapshot`) at :func:`map_times`.  Every sq2d-* id records these, so the
+    ensemble store shares their runs (the maps cost ~3 MB per 80 000-sphere member)."""
+    from granlammps.observe import At, Energy, Every, ForceSnapshot, PeakForce
+
+    sz = sizes(FAMILY, mode)
+    times = map_times(mode)
 
     def observers_for(dt: float):
         return (PeakForce(Every(round(sz["peak_sample_s"] / dt)), refine=True),
-                Energy(Every(round(sz["energy_sample_s"] / dt))))
+                Energy(Every(round(sz["energy_sample_s"] / dt))), ForceSnapshot(At(times)))
 
     return observers_for
+
+
+def silent_taus(mode: str) -> tuple[list[float], float]:
+    """(tau of the silent snapshots in ``mode``, the scale applied to the thesis' tau): full mode the
+    thesis' tau; quick mode tau x (quick duration / full duration)."""
+    sz = sizes(FAMILY, mode, "sq2d-silent")
+    scale = sz["duration_s"] / sizes(FAMILY, "full")["duration_s"]
+    return [float(t) * scale for t in sz["tau"]], scale
+
+
+def map_times(mode: str) -> tuple[float, ...]:
+    """Times [s] of the force maps: the snapshot time and the silent times (the last clipped to the run)."""
+    sz = sizes(FAMILY, mode)
+    taus, _ = silent_taus(mode)
+    times = [sz["snapshot_s"]] + [min(t / tau_per_s(sz["R_b_m"], sz["material"]), sz["duration_s"]) for t in taus]
+    return tuple(sorted(set(times)))
+
+
+def runs_folder(root, eps: float):
+    """Run folder (a Path) of the sq2d runs of ``eps`` under the output root ``root``: one per eps,
+    member-k/ inside (the LAMMPS deck, data file and forces.dump of member k)."""
+    from pathlib import Path
+
+    return Path(root) / "sq2d-runs" / f"eps{eps:g}"
 
 
 def tau_per_s(R_b: float = 5e-3, mat: str = "steel") -> float:
