@@ -99,8 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--full", action="store_true", help="thesis sizes")
     x.add_argument("--out", default="results", help="output folder (default: ./results)")
     x.add_argument("--seed", type=int, default=12345, help="seed of the random realizations")
-    x.add_argument("--realizations", type=int, default=None, metavar="N",
-                   help="ensemble size of the experiments that have one (default: the sizes file's)")
+    x.add_argument("--realizations", default=None, metavar="N[,EPS=M...]",
+                   help="ensemble size of the experiments that have one (default: the sizes file's); "
+                        "per eps: e.g. 4,0.6=15 (4 members, 15 at eps = 0.6)")
     x.add_argument("--group-size", type=int, default=None, metavar="K",
                    help="LAMMPS ensembles under mpirun: groups of K ranks run members at the same time")
     x.set_defaults(func=cmd_reproduce)

@@ -142,3 +142,22 @@ def test_run_ensemble_scene_file_stores_members_and_reuses_them(tmp_path):
     # alike to round-off (measured 2.1e-14 at bead 2, from the precursor every Hertz contact transmits)
     assert np.allclose(pf[:, :3], pf[0, :3], rtol=2e-13, atol=0)
     assert not np.array_equal(pf[0, 10:], pf[1, 10:])  # random beads: members differ
+
+
+@pytest.mark.parametrize("text, parsed", [("4", 4), ("4,0.6=15", {None: 4, 0.6: 15}), ("0.6=15", {0.6: 15}),
+                                          ("1,0=1,0.2=3", {None: 1, 0.0: 1, 0.2: 3})])
+def test_realizations_option_per_eps(text, parsed):
+    from granlammps.reproduce import Context, parse_realizations
+
+    assert parse_realizations(text) == parsed
+    ctx = Context(id="x", mode="quick", seed=1, out=Path("."), realizations=parsed)
+    default = parsed.get(None) if isinstance(parsed, dict) else parsed
+    assert ctx.realizations_of(0.6) == (parsed[0.6] if isinstance(parsed, dict) and 0.6 in parsed else default)
+    assert ctx.realizations_of(0.4) == default  # not listed: the default (None: the sizes file's)
+
+
+@pytest.mark.parametrize("text", ["0", "four", "4,0.6=0", "4,1.2=3", "4,0.6=15,0.6=3", "4,5", "", "4,=3"])
+def test_bad_realizations_exit_2_naming_the_option(tmp_path, text):
+    proc = granlammps("reproduce", "sq2d-ke", "--realizations", text, "--out", str(tmp_path))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "--realizations" in proc.stderr and "4,0.6=15" in proc.stderr, proc.stderr

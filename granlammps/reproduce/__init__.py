@@ -28,15 +28,22 @@ MODES = ("quick", "full")
 @dataclass
 class Context:
     """What an experiment function gets: mode, seed, output folder, MPI communicator; ``realizations``
-    (None: the sizes file's ensemble size) and ``group_size`` (ranks per LAMMPS ensemble group)."""
+    (None: the sizes file's ensemble size; an int: every ensemble's; a dict {eps: count}, key None the
+    default for the eps not listed: see :func:`parse_realizations`) and ``group_size`` (ranks per LAMMPS
+    ensemble group)."""
 
     id: str
     mode: str
     seed: int
     out: Path
     comm: object = None
-    realizations: int | None = None
+    realizations: int | dict | None = None
     group_size: int | None = None
+
+    def realizations_of(self, eps: float) -> int | None:
+        """Ensemble size asked for the ensemble of degree of randomness ``eps`` (None: the sizes file's)."""
+        r = self.realizations
+        return r.get(float(eps), r.get(None)) if isinstance(r, dict) else r
 
     @property
     def quick(self) -> bool:
@@ -108,15 +115,42 @@ def listing() -> str:
     return "\n".join(lines)
 
 
+def parse_realizations(text: str) -> int | dict:
+    """``--realizations``: "N" (every ensemble has N members) or "N,EPS=M,..." (N by default, M for the
+    ensemble of degree of randomness EPS), e.g. "4,0.6=15"; the default may be left out ("0.6=15")."""
+    allowed = "N or N,EPS=M,... with counts >= 1, 0 <= EPS < 1, each EPS and the default once (e.g. 4,0.6=15)"
+    out: dict = {}
+    for part in str(text).split(","):
+        eps, _, count = part.rpartition("=")
+        try:
+            key, n = (float(eps) if eps else None), int(count)
+        except ValueError:
+            n = 0
+        require(n >= 1 and (key is None or 0 <= key < 1) and key not in out, "--realizations", allowed, text)
+        out[key] = n
+    return out[None] if list(out) == [None] else out
+
+
+def _check_realizations(r) -> None:
+    def count(n):
+        return isinstance(n, int) and not isinstance(n, bool) and n >= 1
+
+    ok = r is None or count(r) or (isinstance(r, dict) and all(count(n) for n in r.values())
+                                   and all(k is None or isinstance(k, float) for k in r))
+    require(ok, "--realizations", "an integer >= 1 or a dict {eps (float) or None: integer >= 1}", r)
+
+
 def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", seed: int = 12345, comm=None,
-                   realizations: int | None = None, group_size: int | None = None) -> Path:
-    """Run experiment ``eid`` and write its files; returns ``out/eid``."""
+                   realizations: int | dict | None = None, group_size: int | None = None) -> Path:
+    """Run experiment ``eid`` and write its files; returns ``out/eid``.  ``realizations``: see
+    :class:`Context` (a string is read by :func:`parse_realizations`)."""
     require(eid in DESCRIPTIONS, "experiment id", "one of `granlammps reproduce --list`", eid)
     reg = registry()
     require(eid in reg, "experiment id", f"implemented (see `granlammps reproduce --list`); {eid} is planned", eid)
     require(mode in MODES, "mode", f"one of {MODES}", mode)
-    require(realizations is None or (isinstance(realizations, int) and realizations >= 1), "--realizations",
-            "an integer >= 1", realizations)
+    if isinstance(realizations, str):
+        realizations = parse_realizations(realizations)
+    _check_realizations(realizations)
     folder = Path(out) / eid
     ctx = Context(id=eid, mode=mode, seed=seed, out=folder, comm=comm, realizations=realizations,
                   group_size=group_size)
@@ -137,7 +171,9 @@ def _write(ctx: Context, report: Report, wall: float) -> None:
         "id": ctx.id, "mode": ctx.mode, "values": report.values, "thesis": report.thesis,
         "engine": report.engine, "wall_s": wall, "seed": ctx.seed, "notes": report.notes, "provenance": prov,
     }
-    if ctx.realizations is not None:
+    if isinstance(ctx.realizations, dict):
+        doc["realizations"] = {("default" if k is None else f"{k:g}"): n for k, n in ctx.realizations.items()}
+    elif ctx.realizations is not None:
         doc["realizations"] = ctx.realizations
     save_results(ctx.out / "data.h5", report.results, attrs={"values": report.values})
     import matplotlib.pyplot as plt

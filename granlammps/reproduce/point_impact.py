@@ -57,7 +57,7 @@ NOTES = [
 def ensemble_result(ctx: Context, sz: dict, eps: float) -> tuple[object, Result]:
     """(ensemble, Result) of ``eps``; members stored in ``<out>/cache`` and reused by every sq2d id."""
     ens = point_impact_ensemble(ctx.mode, eps, sq2d_observers(ctx.mode), seed=ctx.seed,
-                                realizations=ctx.realizations)
+                                realizations=ctx.realizations_of(eps))
     res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=runs_folder(ctx.out.parent, eps),
               group_size=ctx.group_size)
     return ens, res

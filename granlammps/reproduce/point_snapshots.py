@@ -271,7 +271,7 @@ def ke_values(ctx: Context) -> tuple[dict, dict, dict]:
                          "realizations")}
     results, curves = {}, {}
     for eps in map(float, sz["eps"]):
-        ens, res = _run(ctx, eps, ctx.realizations)
+        ens, res = _run(ctx, eps, ctx.realizations_of(eps))
         key = f"{eps:g}"
         time = np.asarray(res["time"] if "time" in res.arrays else res["ke_time"])
         drift, tb, per_member = run_facts(ens, res)
