@@ -14,7 +14,7 @@ from granlammps.engines.chain.solver import integrate
 from granlammps.engines.chain.system import ChainSystem
 from granlammps.errors import ScenarioError
 from granlammps.observe import (At, AtEnd, ContactForce, Energy, Every, LayerVelocity, Momentum, ParticleVelocity,
-                                PeakForce, PeakKE, Snapshot, Virial)
+                                PeakContactForce, PeakForce, PeakKE, Snapshot, Virial)
 from granlammps.observe.observers import validate_all
 
 pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not installed")
@@ -137,3 +137,35 @@ def test_verlet_and_rk4_converge_to_the_same_trajectory():
     a = integrate(system, dt, steps, obs)["peak_force"][0][5:35]
     b = integrate(system, dt, steps, obs, integrator="verlet")["peak_force"][0][5:35]
     assert np.max(np.abs(a - b) / a) < 2e-6
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
+@pytest.mark.parametrize("neighbour", [1, 2])
+def test_peak_contact_force_is_the_largest_sampled_contact_force_bit_for_bit(integrator, neighbour):
+    # a dimer-like chain (second neighbours touching): the running peak of chosen contacts, sampled every
+    # 3 steps, is the largest of k (u_c - u_{c+s})^{3/2} over the snapshots at the same steps, on both paths
+    base = _batch(True, False)
+    system = ChainSystem(masses=base.masses, k=base.k, delta0=base.delta0, v0=base.v0, k2=base.k2, delta0_2=0.0)
+    contacts = (2, 17, 37)
+    obs = (PeakContactForce(Every(3), contacts=contacts, neighbour=neighbour), Snapshot(Every(3)))
+    out = _both(system, 900, obs, integrator)
+    u, c = out["u_history"], np.array(contacts)
+    d0 = system.delta0[:, c] if neighbour == 1 else system.delta0_2[:, c]
+    k = system.k[:, c] if neighbour == 1 else system.k2[:, c]
+    delta = np.maximum(u[:, :, c] - u[:, :, c + neighbour] + d0[:, None], 0.0)
+    f = k[:, None] * np.sqrt(delta) * delta
+    assert np.max(out["peak_contact_force"]) > 1.0  # the pulse reached the chosen contacts
+    # same arithmetic up to the order of the product (measured: identical or 1 ulp)
+    np.testing.assert_allclose(out["peak_contact_force"], f.max(axis=1), rtol=1e-14, atol=0)
+    t = np.asarray(out["u_history_time"] if "u_history_time" in out else out["time"])
+    assert np.array_equal(out["peak_contact_force_time"], t[np.argmax(f, axis=1)])
+    assert np.array_equal(out["peak_contact_index"], c)
+
+
+def test_second_neighbour_peaks_need_second_neighbour_contacts():
+    system = _batch(False, False)
+    obs = validate_all((PeakContactForce(Every(1), contacts=(3,), neighbour=2),), span_of(system, DT, 10))
+    with pytest.raises(ScenarioError, match="observe.peak_contact_force.neighbour"):
+        integrate(system, DT, 10, obs)
+    with pytest.raises(ScenarioError, match=r"observe.peak_contact_force.contacts.*\[0, 37\]"):
+        validate_all((PeakContactForce(Every(1), contacts=(38,), neighbour=2),), span_of(system, DT, 10))

@@ -195,6 +195,35 @@ class PeakKE(Observer):
 
 
 @dataclass(frozen=True)
+class PeakContactForce(Observer):
+    """Peak over time of the force [N] of chosen chain contacts and its time [s], sampled every k steps.
+
+    Contact c joins beads c and c + ``neighbour``: 1 the nearest-neighbour contacts, 2 the
+    second-neighbour contacts of a nonlocal chain (the heavy-heavy contacts of the dimer chain (5.4)).
+    Chain engine only."""
+
+    trigger: Trigger = field(default_factory=lambda: Every(1))
+    contacts: tuple[int, ...] = ()
+    neighbour: int = 1
+    kind: ClassVar[str] = "peak_contact_force"
+    arrays: ClassVar[dict[str, str]] = {"peak_contact_force": "N", "peak_contact_force_time": "s",
+                                        "peak_contact_index": "1"}
+    history: ClassVar[bool] = False
+
+    def __post_init__(self):
+        object.__setattr__(self, "contacts", _indices(self.contacts, "peak_contact_force.contacts"))
+        require(len(self.contacts) >= 1, "observe.peak_contact_force.contacts", "at least one contact index")
+        require(self.neighbour in (1, 2), "observe.peak_contact_force.neighbour", "1 or 2", self.neighbour)
+
+    def validate(self, span: Span) -> None:
+        require(isinstance(self.trigger, Every), "observe.peak_contact_force", "sampled by every = k steps",
+                self.trigger)
+        require(span.chain, "observe.peak_contact_force", "a chain's observer (contact c joins beads c, c + neighbour)")
+        _in_range(self.contacts, 0, span.n_particles - 1 - self.neighbour, "observe.peak_contact_force.contacts",
+                  f"contact indices (neighbour {self.neighbour})")
+
+
+@dataclass(frozen=True)
 class LayerVelocity(Observer):
     """Mean velocity vector [m/s] of chosen layers of a packing."""
 
@@ -230,11 +259,12 @@ class LayerContactForce(Observer):
 
 
 KINDS: dict[str, type[Observer]] = {c.kind: c for c in (ParticleVelocity, ContactForce, Energy, Momentum, Virial,
-                                                         Snapshot, ForceSnapshot, PeakForce, PeakKE, LayerVelocity,
-                                                         LayerContactForce)}
+                                                         Snapshot, ForceSnapshot, PeakForce, PeakKE, PeakContactForce,
+                                                         LayerVelocity, LayerContactForce)}
 #: keys of an [[observe]] table besides kind and the trigger
 _TABLE_FIELDS = {"velocity": {"particles"}, "contact_force": {"contacts"}, "layer_velocity": {"layers"},
-                 "layer_contact_force": {"layers"}, "peak_force": {"refine"}}
+                 "layer_contact_force": {"layers"}, "peak_force": {"refine"},
+                 "peak_contact_force": {"contacts", "neighbour"}}
 
 
 def validate_all(observers, span: Span) -> tuple[Observer, ...]:
@@ -249,7 +279,8 @@ def validate_all(observers, span: Span) -> tuple[Observer, ...]:
     for o in obs:
         o.validate(span)
     peaks = {o.trigger for o in obs if not o.history}
-    require(len(peaks) <= 1, "observe.peak_force / observe.peak_ke", "the same every = k", sorted(map(repr, peaks)))
+    require(len(peaks) <= 1, "observe.peak_force / peak_ke / peak_contact_force", "the same every = k",
+            sorted(map(repr, peaks)))
     return obs
 
 
@@ -345,6 +376,6 @@ def from_legacy_table(table: dict) -> tuple[Observer, ...]:
 
 __all__ = ["Span", "Observer", "ParticleVelocity", "ContactForce", "Energy", "Momentum", "Virial", "Snapshot",
            "ForceSnapshot",
-           "PeakForce", "PeakKE", "LayerVelocity", "LayerContactForce", "KINDS",
+           "PeakForce", "PeakKE", "PeakContactForce", "LayerVelocity", "LayerContactForce", "KINDS",
            "validate_all", "check_supported", "peak_every", "find", "time_axes", "units", "from_tables",
            "from_legacy_table"]

@@ -95,6 +95,17 @@ def _peaks(step, dt, f, has2, f2, v, m, do_force, peak_f, peak_t, do_ke, peak_ke
 
 
 @njit(cache=True, nogil=True)
+def _contact_peaks(step, dt, f, f2, pc_idx, pc_second, peak_c, peak_ct):
+    """Running peaks of chosen contacts' forces (f2: second-neighbour contacts) (mirrors ``Recorder.peaks``)."""
+    src = f2 if pc_second else f
+    for q in range(pc_idx.shape[0]):
+        x = src[pc_idx[q]]
+        if x > peak_c[q]:
+            peak_c[q] = x
+            peak_ct[q] = step * dt
+
+
+@njit(cache=True, nogil=True)
 def _copy(step, ptr, which, steps, idx, src, out_b):
     """If ``step`` is the next recording step of copy observer ``which``: out_b[row] = src[idx], advance."""
     p = ptr[which]
@@ -116,10 +127,13 @@ def _snapshot(step, ptr, steps, ub, vb, u_out_b, v_out_b):
 
 
 @njit(cache=True, nogil=True)
-def _record(step, b, ptr, ub, vb, f, has2, f2, m, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke, tot,
+def _record(step, b, ptr, ub, vb, f, has2, f2, m, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
+            do_pc, pc_idx, pc_second, peak_c, peak_ct, tot,
             vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
     """Everything recorded at ``step`` of chain ``b`` inside the loop (f, f2: forces at the step's state)."""
-    if (do_force or do_ke) and step % peak_every == 0:
+    if (do_force or do_ke or do_pc) and step % peak_every == 0:
+        if do_pc:
+            _contact_peaks(step, dt, f, f2, pc_idx, pc_second, peak_c[b], peak_ct[b])
         _peaks(step, dt, f, has2, f2, vb, m, do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
     _copy(step, ptr, 0, vel_steps, vel_idx, vb, vel_out[b])
     _copy(step, ptr, 1, cf_steps, cf_idx, f, cf_out[b])
@@ -148,7 +162,7 @@ def _records_at(step, ptr, peak_every, do_peaks, vel_steps, cf_steps, snap_steps
 
 @njit(cache=True, nogil=True)
 def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last, peak_every,
-              do_force, peak_f, peak_t, do_ke, peak_ke,
+              do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
               vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
     """Advance every chain of the batch (rows of u, v) by ``n_steps`` RK4 steps, in place, recording
     at steps ``first_step ... first_step + n_steps - 1`` (and at the step after the last one if ``last``)."""
@@ -175,7 +189,8 @@ def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_step
             step = first_step + j
             _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, a1)
             _record(step, b, ptr, ub, vb, f, has2, f2, mb, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
-                    tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out)
+                    do_pc, pc_idx, pc_second, peak_c, peak_ct, tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
+                    cf_out, snap_steps, u_out, v_out)
             if j == n_steps:
                 break
             for i in range(n):  # stage 2 state: u2, v2
@@ -201,7 +216,7 @@ def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_step
 
 @njit(cache=True, nogil=True)
 def verlet_steps(u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last, peak_every,
-                 do_force, peak_f, peak_t, do_ke, peak_ke,
+                 do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
                  vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
     """``n_steps`` velocity-Verlet steps in place (mirrors ``reference.verlet_numpy``); a holds a(u) in and out.
     Records as :func:`rk4_steps`."""
@@ -212,7 +227,7 @@ def verlet_steps(u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, 
     tot = np.empty(n)
     scratch = np.empty(n)
     stop = n_steps + 1 if last else n_steps
-    do_peaks = do_force or do_ke
+    do_peaks = do_force or do_ke or do_pc
     for b in range(B):
         ub, vb, ab = u[b], v[b], a[b]
         kb, d0b, k2b, d02b, imb, mb = k[b], d0[b], k2[b], d02[b], inv_m[b], m[b]
@@ -223,7 +238,8 @@ def verlet_steps(u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, 
         for j in range(stop):
             step = first_step + j  # f, f2 hold the forces at u_step
             _record(step, b, ptr, ub, vb, f, has2, f2, mb, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
-                    tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out)
+                    do_pc, pc_idx, pc_second, peak_c, peak_ct, tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
+                    cf_out, snap_steps, u_out, v_out)
             if j == n_steps:
                 break
             for i in range(n):

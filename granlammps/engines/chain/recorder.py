@@ -16,7 +16,9 @@ import mmap
 import numpy as np
 
 from granlammps.engines.chain.system import ChainSystem
-from granlammps.observe.observers import ContactForce, ParticleVelocity, PeakForce, PeakKE, Span, find, peak_every, time_axes
+from granlammps.errors import require
+from granlammps.observe.observers import (ContactForce, ParticleVelocity, PeakContactForce, PeakForce, PeakKE, Span, find,
+                                          peak_every, time_axes)
 
 #: observers whose samples are sums over beads (NumPy's pairwise summation; recorded between kernel calls)
 REDUCTIONS = ("energy", "momentum", "virial", "force_snapshot")
@@ -87,6 +89,15 @@ class Recorder:
             self.out["peak_force_time"] = np.zeros((B, N))
         if self.do_ke:
             self.out["peak_ke"] = np.zeros((B, N))
+        self.pc = None
+        if (o := find(observers, PeakContactForce)) is not None:
+            require(o.neighbour == 1 or system.k2 is not None, "observe.peak_contact_force.neighbour",
+                    "1 for a chain without second-neighbour contacts (chain.stiffness2)", o.neighbour)
+            self.pc, self.pc_second = np.asarray(o.contacts, dtype=np.int64), o.neighbour == 2
+            self.out["peak_contact_index"] = self.pc
+            self.out["peak_contact_force"] = np.zeros((B, len(self.pc)))
+            self.out["peak_contact_force_time"] = np.zeros((B, len(self.pc)))
+        self.do_pc = self.pc is not None
         self.out.update(time_axes(observers, span))
 
     def _due(self, kind: str, step: int) -> int | None:
@@ -100,7 +111,7 @@ class Recorder:
 
     def observe(self, step: int, u, v, forces) -> None:
         """Everything due at ``step``; ``forces`` has just been evaluated at ``u``."""
-        if (self.do_force or self.do_ke) and step % self.peak_every == 0:
+        if (self.do_force or self.do_ke or self.do_pc) and step % self.peak_every == 0:
             self.peaks(step, v, forces)
         out = self.out
         if (i := self._due("velocity", step)) is not None:
@@ -127,8 +138,14 @@ class Recorder:
             out["force_snapshot"][:, i] = forces.total_compressive()
 
     def peaks(self, step: int, v, forces) -> None:
-        """Running peaks of the total compressive force [N] (and its time [s]) and of the kinetic energy [J]."""
+        """Running peaks of the total compressive force [N] (and its time [s]), of the kinetic energy [J] and
+        of chosen contacts' forces [N] (and their times [s])."""
         out = self.out
+        if self.do_pc:
+            f = (forces.f2 if self.pc_second else forces.f)[:, self.pc]
+            new = f > out["peak_contact_force"]
+            out["peak_contact_force"][new] = f[new]
+            out["peak_contact_force_time"][new] = step * self.dt
         if self.do_force:
             tot = forces.total_compressive()
             new = tot > out["peak_force"]
@@ -144,7 +161,8 @@ class Recorder:
 
     def kernel_args(self) -> tuple:
         """The recording arguments of the compiled loops (dummies for what is not requested):
-        peak_every, do_force, peak_f, peak_t, do_ke, peak_ke, then (steps, index, out) of the
+        peak_every, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
+        then (steps, index, out) of the
         velocity and contact-force histories and (steps, u_out, v_out) of the snapshots."""
         B = self.s.shape[0]
         no_steps, no_idx, no_out = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((B, 0, 0))
@@ -156,7 +174,9 @@ class Recorder:
         snap = ((sched["snapshot"], out["u_history"], out["v_history"]) if "snapshot" in sched
                 else (no_steps, no_out, no_out))
         peaks = (self.do_force, out.get("peak_force", flat), out.get("peak_force_time", flat),
-                 self.do_ke, out.get("peak_ke", flat))
+                 self.do_ke, out.get("peak_ke", flat),
+                 self.do_pc, self.pc if self.do_pc else no_idx, self.do_pc and self.pc_second,
+                 out.get("peak_contact_force", flat), out.get("peak_contact_force_time", flat))
         return (self.peak_every, *peaks, *vel, *cf, *snap)
 
     def arrays(self) -> dict[str, np.ndarray]:

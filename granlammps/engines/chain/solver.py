@@ -31,7 +31,7 @@ from granlammps.observe.observers import PeakForce, check_supported, find
 
 #: observer kinds the chain engine implements
 SUPPORTED = {"velocity", "contact_force", "energy", "momentum", "virial", "snapshot", "force_snapshot",
-             "peak_force", "peak_ke"}
+             "peak_force", "peak_ke", "peak_contact_force"}
 INTEGRATORS = ("rk4", "verlet")
 KERNELS = ("auto", "numba", "numpy")
 #: steps per compiled call when a progress bar is shown
