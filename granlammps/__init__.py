@@ -10,7 +10,7 @@ __version__ = "0.2.0"
 
 from granlammps.engines import run  # noqa: E402
 from granlammps.results import Result, load_results  # noqa: E402
-from granlammps.scene import ChainRandomness, ChainScene, Ensemble, Impact, PackingScene, load_scene  # noqa: E402
+from granlammps.scene import Batch, ChainRandomness, ChainScene, Ensemble, Impact, PackingScene, load_scene  # noqa: E402
 
-__all__ = ["run", "Result", "load_results", "ChainScene", "ChainRandomness", "PackingScene", "Impact", "Ensemble",
+__all__ = ["run", "Result", "load_results", "ChainScene", "ChainRandomness", "PackingScene", "Impact", "Ensemble", "Batch",
            "load_scene", "__version__"]

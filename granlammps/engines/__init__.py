@@ -19,6 +19,7 @@ from granlammps import __version__
 from granlammps.errors import require
 from granlammps.observe.observers import time_axes, units
 from granlammps.results import Result
+from granlammps.scene.batch import Batch
 from granlammps.scene.ensemble import Ensemble
 
 ENGINES = ("chain", "lammps")
@@ -26,7 +27,7 @@ ENGINES = ("chain", "lammps")
 
 def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None, store=None,
         integrator: str = "rk4", kernel: str = "auto", group_size: int | None = None) -> Result:
-    """Run ``target`` (a ChainScene, a PackingScene or an Ensemble) on ``engine``.
+    """Run ``target`` (a ChainScene, a PackingScene, an Ensemble or a Batch of chain scenes) on ``engine``.
 
     workdir: LAMMPS run folder (data file, deck, log; a temporary one if None).
     comm: the mpi4py communicator of the LAMMPS run (all its ranks call; default COMM_WORLD).
@@ -39,6 +40,8 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
     if engine == "lammps":
         require(integrator == "rk4" or integrator == "verlet", "integrator", "rk4 or verlet", integrator)
+    if isinstance(target, Batch):
+        require(engine == "chain", "engine", "chain for a Batch (members integrated together)", engine)
     if isinstance(target, Ensemble):
         if engine == "lammps":
             return _run_lammps_ensemble(target, workdir, comm, progress, store, group_size)

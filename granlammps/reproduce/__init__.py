@@ -21,7 +21,8 @@ from granlammps.reproduce.catalog import ENTRIES
 DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
 _REGISTRY: dict[str, Callable] = {}
 #: Modules that register experiments (imported on first use).
-_MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence", "plane_waves", "angular", "angular_two_layer", "point_impact", "point_snapshots")
+_MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence", "plane_waves", "angular", "angular_two_layer",
+            "point_impact", "point_snapshots", "dimer_scan")
 MODES = ("quick", "full")
 
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from granlammps.errors import ScenarioError, require
 from granlammps.observe.observers import ContactForce, LayerContactForce, LayerVelocity, ParticleVelocity
+from granlammps.scene.batch import Batch
 from granlammps.scene.chain import ChainScene
 from granlammps.scene.packing import PackingScene
 
@@ -72,6 +73,21 @@ def _(scene: ChainScene, count: int = 1, start: int | None = None) -> ChainSyste
     v0[:, 0] = scene.impact_velocity
     return ChainSystem(masses=b["masses"], k=k, delta0=delta0, v0=v0, end_load=k[:, 0] * scene.precompression**1.5,
                        k2=k2, delta0_2=None if k2 is None else 0.0)
+
+
+@system_of.register
+def _(batch: Batch, count: int = 1, start: int | None = None) -> ChainSystem:
+    """The members of a batch, one row each (their own beads, stiffnesses and impacts)."""
+    require(count == 1, "batch", "run as one batch (its members are given, not drawn)", count)
+    parts = [system_of(s) for s in batch.scenes]
+    has2 = [p.k2 is not None for p in parts]
+    require(all(has2) or not any(has2), "batch.scenes", "all with or all without second-neighbour contacts")
+
+    def cat(name):
+        return None if getattr(parts[0], name) is None else np.concatenate([getattr(p, name) for p in parts])
+
+    return ChainSystem(masses=cat("masses"), k=cat("k"), delta0=cat("delta0"), v0=cat("v0"), k2=cat("k2"),
+                       delta0_2=cat("delta0_2"), end_load=cat("end_load"))
 
 
 @system_of.register

@@ -1,0 +1,198 @@
+"""``dimer-eps-scan`` and ``dimer-sw-example``: solitary waves of the nonlocal dimer chain (SPEC.md §5).
+
+The chain (5.4) (:mod:`granlammps.scene.dimer`, sizes ``inputs/dimer.toml``) is
+integrated for a whole vector of eps at once: members are grouped by their own
+dt-rule step on a 2^(1/4) ladder (:func:`granlammps.scene.batch.by_step`) and each
+group is one :class:`~granlammps.scene.batch.Batch`, observing only the peak
+forces of the heavy-heavy contacts 100-102 and 500-502 (and a probe contact
+past them that says whether the leading wave has passed bead 502; a group whose
+wave has not is run again for longer).  Solitary waves are the local minima of
+the amplitude loss 1 - F(500)/F(100) over eps, refined by batched grid rounds
+(:func:`granlammps.analysis.minima.refine_minima`); the maximum-decay cases the
+minima of F(500) between two solitary waves.  Forces in units of K1 R1^(3/2):
+a heavy-heavy contact force is (u_i - u_{i+2})^(3/2) with u in R1.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from granlammps import run
+from granlammps.analysis.minima import local_minima, refine_minima
+from granlammps.analysis.runlength import extend_until_reached
+from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
+from granlammps.physics.timestep import suggest_dt
+from granlammps.plots import new_figure
+from granlammps.reproduce import Context, Report, register
+from granlammps.results import Result
+from granlammps.scene.batch import Batch, by_step
+from granlammps.scene.dimer import dimer_scene
+from granlammps.scene.files import sizes
+
+FAMILY = "dimer"
+FORCE_NOTE = ("forces in units of K1 R1^1.5 (the heavy-heavy contact force is (u_i - u_{i+2})^1.5, u in R1; "
+              "(5.4) as written); the thesis' Fig. 5.4 axis seems to differ by a factor near 2 (SPEC.md): the "
+              "solitary-wave eps do not depend on it")
+
+
+def eps_grid(sz: dict) -> np.ndarray:
+    """The scan's eps: the union of the ``eps_ranges`` [first, last, step] of the sizes file."""
+    parts = [np.arange(a, b + 0.5 * h, h) for a, b, h in sz["eps_ranges"]]
+    return np.unique(np.round(np.concatenate(parts), 9))
+
+
+class Scanner:
+    """Peak heavy-heavy contact forces of dimer chains (5.4) at the sizes ``sz`` for any eps (one alpha),
+    counting the chains and bead-steps it integrates."""
+
+    def __init__(self, ctx: Context, sz: dict, alpha: float):
+        self.ctx, self.sz, self.alpha = ctx, sz, float(alpha)
+        m0, m1 = sz["monitor"]
+        self.contacts = (m0, m1, m1 + sz["probe_offset"])
+        self.chains = self.bead_steps = 0
+
+    def scene(self, eps: float, duration: float, dt: float | None = None):
+        obs = (PeakContactForce(Every(1), contacts=self.contacts, neighbour=2),)
+        return dimer_scene(eps, self.alpha, self.sz["n"], self.sz["v0"], duration, dt, observers=obs)
+
+    def amplitudes(self, eps) -> tuple[np.ndarray, np.ndarray]:
+        """(F (E, 2) peak forces at the two monitored contacts, T (E, 2) their times) for ``eps`` (E,)."""
+        eps = np.asarray(eps, float)
+        F, T = np.zeros((eps.size, 2)), np.zeros((eps.size, 2))
+        dts = [suggest_dt(self.scene(e, 1.0).contact_table()) for e in eps]
+        for dt, idx in sorted(by_step(dts, self.sz["levels_per_octave"]).items(), reverse=True):
+            res = self._group(eps[idx], dt)
+            F[idx], T[idx] = res["peak_contact_force"][:, :2], res["peak_contact_force_time"][:, :2]
+        return F, T
+
+    def _group(self, eps: np.ndarray, dt: float) -> Result:
+        """One batch of members sharing ``dt``, run until the leading wave has passed the far contact."""
+
+        def run_for(duration: float) -> Result:
+            batch = Batch([self.scene(e, duration, dt) for e in eps], name="dimer-scan")
+            self.chains += len(eps)
+            self.bead_steps += len(eps) * self.sz["n"] * batch.steps
+            return run(batch, "chain")
+
+        def needed(res: Result, duration: float):
+            F, T = res["peak_contact_force"], res["peak_contact_force_time"]
+            passed = (F[:, 2] >= 0.5 * F[:, 1]) & (T[:, 2] < 0.99 * duration)
+            return None if passed.all() else 1.5 * duration
+
+        key = f"{self.alpha!r}|{dt!r}|{eps.tobytes().hex()}|{sorted(self.sz.items())!r}"
+        return self.ctx.cached("dimer-scan", lambda: extend_until_reached(
+            run_for, self.sz["duration_guess"], needed).result, key=key)
+
+    def loss(self, eps) -> np.ndarray:
+        """Amplitude loss 1 - F(500)/F(100) for ``eps``."""
+        F, _ = self.amplitudes(eps)
+        return 1.0 - F[:, 1] / F[:, 0]
+
+    def far_amplitude(self, eps) -> np.ndarray:
+        return self.amplitudes(eps)[0][:, 1]
+
+
+def solitary_waves(scan: Scanner, eps: np.ndarray, F: np.ndarray) -> dict:
+    """Solitary-wave and maximum-decay eps from the grid (eps, F) and their refinement."""
+    sz = scan.sz
+    loss = 1.0 - F[:, 1] / F[:, 0]
+    i_sw = local_minima(loss, sz["sw_prominence"])
+    br = [(eps[i - 1], eps[i + 1]) for i in i_sw]
+    sw, sw_loss, n_sw = (refine_minima(scan.loss, br, sz["refine_tol"], sz["refine_points"]) if br
+                         else (np.zeros(0), np.zeros(0), 0))
+    md_br = []
+    for a, b in zip(i_sw[:-1], i_sw[1:]):
+        j = a + 1 + int(np.argmin(F[a + 1:b, 1]))
+        md_br.append((eps[j - 1], eps[j + 1]))
+    md, md_f, n_md = (refine_minima(scan.far_amplitude, md_br, sz["refine_tol"], sz["refine_points"]) if md_br
+                      else (np.zeros(0), np.zeros(0), 0))
+    return {"sw_eps": sw, "sw_loss": sw_loss, "sw_grid_eps": eps[i_sw], "max_decay_eps": md,
+            "max_decay_amplitude": md_f, "refine_chains": n_sw + n_md, "loss": loss}
+
+
+@register("dimer-eps-scan")
+def dimer_eps_scan(ctx: Context) -> Report:
+    sz = sizes(FAMILY, ctx.mode, "dimer-eps-scan")
+    scan = Scanner(ctx, sz, sz["alpha"])
+    t0 = time.perf_counter()
+    eps = eps_grid(sz)
+    F, T = scan.amplitudes(eps)
+    sw = solitary_waves(scan, eps, F)
+    wall = time.perf_counter() - t0
+    labels = {f"SW{k + 1 + _missing_below(sz)}": float(e) for k, e in enumerate(sw["sw_eps"])}
+    values = {"alpha": sz["alpha"], "sw_eps": [float(e) for e in sw["sw_eps"]],
+              "sw_labels": labels, "sw_loss": [float(x) for x in sw["sw_loss"]],
+              "sw_grid_eps": [float(e) for e in sw["sw_grid_eps"]],
+              "max_decay_eps": [float(e) for e in sw["max_decay_eps"]],
+              "max_decay_amplitude_500": [float(x) for x in sw["max_decay_amplitude"]],
+              "eps_range": [float(eps[0]), float(eps[-1])], "grid_points": int(eps.size),
+              "refine_tol": sz["refine_tol"], "chains_integrated": scan.chains, "bead_steps": scan.bead_steps,
+              "wall_s": wall}
+    thesis = {"sw_count": 8, "SW1_eps": 0.008, "SW6_eps": 0.165, "SW8_eps": 0.8}
+    results = {"scan": Result(engine="chain", scene="dimer-eps-scan",
+                              arrays={"eps": eps, "peak_force": F, "peak_force_time": T, "loss": sw["loss"]},
+                              units={"eps": "1", "peak_force": "K1 R1^1.5", "peak_force_time": "tau", "loss": "1"})}
+    notes = [FORCE_NOTE, f"grid {sz['eps_ranges']} ([first, last, step]); solitary waves: minima of the loss "
+             f"1 - F(500)/F(100) with prominence >= {sz['sw_prominence']}, refined to {sz['refine_tol']} in eps "
+             "by batched grid rounds and a parabola; maximum-decay cases: the minimum of F(500) between two "
+             "solitary waves, refined alike",
+             "labels SW1.. count from the smallest eps of the thesis' eight; a grid that starts above SW1 "
+             "(--quick: eps >= 0.1) labels its first minimum by the thesis' count of the ones below it",
+             "time step: the dt rule of each member (0.01 x the shortest contact time), members grouped on a "
+             "2^(1/4) ladder below their own step; each group runs until its wave has passed bead 502"]
+    return Report(values=values, thesis=thesis, results=results, figures={"dimer-eps-scan": _scan_figure(eps, F, sw)},
+                  engine="chain", notes=notes)
+
+
+def _missing_below(sz: dict) -> int:
+    """Solitary waves of the thesis below the grid's first eps (SW1..SW5 lie below 0.1)."""
+    first = min(a for a, _, _ in sz["eps_ranges"])
+    return 5 if first >= 0.1 else 0
+
+
+def _scan_figure(eps, F, sw):
+    fig, (ax, bx) = new_figure(1, 2, width=7.0, height=3.2)
+    ax.plot(eps, F[:, 0], label="F at contact 100-102")
+    ax.plot(eps, F[:, 1], label="F at contact 500-502")
+    for e in sw["sw_eps"]:
+        ax.axvline(e, color="0.6", lw=0.6)
+    ax.plot(sw["max_decay_eps"], sw["max_decay_amplitude"], "v", color="C3", label="maximum decay")
+    ax.set_ylabel("peak force [K1 R1^1.5]")
+    ax.legend(fontsize=7)
+    bx.plot(eps, sw["loss"], color="C2")
+    bx.plot(sw["sw_eps"], sw["sw_loss"], "o", color="k", ms=3, label="solitary waves")
+    bx.set_xlabel("eps = m2/m1")
+    bx.set_ylabel("1 - F(500)/F(100)")
+    bx.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+@register("dimer-sw-example")
+def dimer_sw_example(ctx: Context) -> Report:
+    sz = sizes(FAMILY, ctx.mode, "dimer-sw-example")
+    beads = tuple(sz["beads"])
+    obs = (ParticleVelocity(Every(10), particles=beads), Energy(Every(10)))
+    scene = dimer_scene(sz["eps"], sz["alpha"], sz["n"], sz["v0"], sz["duration"], observers=obs)
+    res = run(scene, "chain")
+    from granlammps.analysis.drift import energy_drift
+
+    v = np.asarray(res["velocity"][0])
+    t = np.asarray(res["time"])
+    values = {"eps": sz["eps"], "alpha": sz["alpha"], "beads": list(beads), "energy_rel_drift": energy_drift(res),
+              "peak_velocity": {str(b): float(v[:, j].max()) for j, b in enumerate(beads)},
+              "peak_time": {str(b): float(t[np.argmax(v[:, j])]) for j, b in enumerate(beads)}}
+    fig, axes = new_figure(1, 2, width=7.0, height=3.0)
+    for ax, pick, kind in zip(axes, (slice(0, None, 2), slice(1, None, 2)), ("heavy", "light")):
+        for j, b in list(enumerate(beads))[pick]:
+            ax.plot(t, v[:, j] / sz["v0"], lw=0.8, label=f"bead {b}")
+        ax.set_title(f"{kind} beads, eps = {sz['eps']}, alpha = {sz['alpha']}", fontsize=9)
+        ax.set_ylabel("v / v0")
+        ax.legend(fontsize=7)
+    axes[-1].set_xlabel("tau")
+    fig.tight_layout()
+    notes = [f"{sz['n']}-bead chain (5.4), bead 0 struck at v0 = {sz['v0']} (non-dimensional); dt {scene.dt:.4g} "
+             "tau from the dt rule", FORCE_NOTE]
+    return Report(values=values, results={"chain": res}, figures={"dimer-sw-example": fig}, engine="chain",
+                  notes=notes, thesis={"eps": 0.0525})

@@ -1,0 +1,86 @@
+"""Batches: chain scenes that differ in their beads but share size, time step, steps and observers.
+
+``Batch(scenes)`` runs on the chain engine as one batch (leading axis B = member, in
+the given order), like an ensemble's members but with the members given rather than
+drawn: a scan of a parameter (the dimer chain's eps, alpha) is one integration.  A
+scan whose members need different time steps is split into batches by step
+(:func:`by_step`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from granlammps.errors import require
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Chain scenes of one bead count, dt [s], step count and observers, integrated together."""
+
+    scenes: tuple
+    name: str = "batch"
+
+    def __post_init__(self):
+        from granlammps.scene.chain import ChainScene
+
+        object.__setattr__(self, "scenes", tuple(self.scenes))
+        require(len(self.scenes) >= 1, "batch.scenes", "at least one ChainScene", len(self.scenes))
+        first = self.scenes[0]
+        for s in self.scenes:
+            require(isinstance(s, ChainScene), "batch.scenes", "ChainScene members", type(s).__name__)
+            same = (s.n, s.dt, s.steps, s.observers) == (first.n, first.dt, first.steps, first.observers)
+            require(same, "batch.scenes", "members with the same bead count, dt, steps and observers", s.name)
+
+    @property
+    def dt(self) -> float:
+        return self.scenes[0].dt
+
+    @property
+    def steps(self) -> int:
+        return self.scenes[0].steps
+
+    @property
+    def observers(self) -> tuple:
+        return self.scenes[0].observers
+
+    @property
+    def seed(self):
+        return None
+
+    def span(self):
+        return self.scenes[0].span()
+
+    def contact_table(self):
+        """The time-step rule's view of every member (one batch row per member)."""
+        from granlammps.physics.timestep import ContactTable
+
+        tabs = [s.contact_table() for s in self.scenes]
+        pairs = tuple((p[0], p[1], np.concatenate([t.pairs[n][2] for t in tabs]),
+                       np.concatenate([t.pairs[n][3] for t in tabs])) for n, p in enumerate(tabs[0].pairs))
+        return ContactTable(masses=np.concatenate([t.masses for t in tabs]), pairs=pairs,
+                            energy=np.concatenate([t.energy for t in tabs]))
+
+    def fingerprint(self) -> str:
+        import hashlib
+
+        return hashlib.sha1("|".join(s.fingerprint() for s in self.scenes).encode()).hexdigest()
+
+
+def by_step(dts, levels_per_octave: int = 4) -> dict[float, np.ndarray]:
+    """Group members by time step: {dt [s]: member indices}, each member given the largest step of a
+    geometric ladder (``levels_per_octave`` steps per factor 2, anchored at the largest dt) that is not
+    above its own ``dts[i]`` [s].  So no member runs above its own step, and none below 2^(-1/levels)
+    of it."""
+    dts = np.asarray(dts, float)
+    require(np.all(dts > 0), "batch.dt_s", "> 0 s", dts.min() if dts.size else None)
+    require(int(levels_per_octave) == levels_per_octave and levels_per_octave >= 1, "batch.levels_per_octave",
+            "an integer >= 1", levels_per_octave)
+    top = dts.max()
+    level = np.floor(np.log2(top / dts) * levels_per_octave + 1e-12).astype(int)
+    level = np.where(top * 2.0 ** (-level / levels_per_octave) > dts, level + 1, level)
+    out = {}
+    for lv in np.unique(level):
+        out[float(top * 2.0 ** (-lv / levels_per_octave))] = np.flatnonzero(level == lv)
+    return out

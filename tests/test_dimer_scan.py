@@ -1,0 +1,92 @@
+"""The dimer chain (5.4) scans: batches, dt groups, minima refinement and the quick dimer-eps-scan."""
+import json
+
+import numpy as np
+import pytest
+
+from granlammps import Batch, run
+from granlammps.analysis.minima import local_minima, parabola_vertex, refine_minima
+from granlammps.errors import ScenarioError
+from granlammps.observe import Every, PeakContactForce, Snapshot
+from granlammps.scene.batch import by_step
+from granlammps.scene.dimer import dimer_scene
+
+
+def test_batch_rows_are_the_members_run_alone():
+    # a batch is only a way to integrate several chains at once: every row equals its member's own run
+    obs = (PeakContactForce(Every(1), contacts=(10, 30), neighbour=2), Snapshot(Every(50)))
+    members = [dimer_scene(e, 0.6436, n=40, duration=150.0, dt=0.02, observers=obs) for e in (0.1, 0.5, 1.0)]
+    both = run(Batch(members), "chain")
+    for b, scene in enumerate(members):
+        alone = run(scene, "chain")
+        for key in ("peak_contact_force", "peak_contact_force_time", "u_history"):
+            assert np.array_equal(both[key][b], alone[key][0]), key
+    assert np.max(both["peak_contact_force"]) > 0  # the wave reached contact 30
+
+
+def test_batch_refuses_members_that_differ_in_time_or_size():
+    a = dimer_scene(0.5, n=20, duration=10.0, dt=0.01)
+    with pytest.raises(ScenarioError, match="batch.scenes"):
+        Batch([a, dimer_scene(0.5, n=20, duration=10.0, dt=0.02)])
+    with pytest.raises(ScenarioError, match="batch.scenes"):
+        Batch([a, dimer_scene(0.5, n=22, duration=10.0, dt=0.01)])
+    with pytest.raises(ScenarioError, match="engine"):
+        run(Batch([a]), "lammps")
+
+
+def test_dt_ladder_never_runs_a_member_above_its_own_step():
+    dts = np.geomspace(1e-3, 0.1, 57)
+    groups = by_step(dts, levels_per_octave=4)
+    seen = np.concatenate(list(groups.values()))
+    assert sorted(seen) == list(range(dts.size))  # every member in exactly one group
+    for dt, idx in groups.items():
+        assert np.all(dt <= dts[idx]) and np.all(dt > dts[idx] * 2 ** -0.25 * (1 - 1e-12))
+    assert max(groups) == dts.max()
+
+
+def test_dimer_scene_is_5_4():
+    s = dimer_scene(0.2, 0.7, n=8, duration=1.0)
+    assert np.array_equal(s.masses, [1, 0.2] * 4)
+    assert np.all(s.stiffness == 0.7) and np.array_equal(s.stiffness2, [1, 0, 1, 0, 1, 0])
+    for bad, field in ((dict(eps=0.0), "dimer.eps"), (dict(eps=1.5), "dimer.eps"), (dict(eps=0.5, alpha=0.0), "dimer.alpha")):
+        with pytest.raises(ScenarioError, match=field):
+            dimer_scene(**bad)
+
+
+def test_local_minima_keep_prominent_ones_and_refinement_finds_them():
+    x = np.linspace(0, 1, 101)
+    centres = np.array([0.2137, 0.6012])
+    f = lambda z: np.minimum((z - centres[0]) ** 2, 0.5 * (z - centres[1]) ** 2 + 0.001)  # noqa: E731
+    noisy = f(x) + 1e-6 * np.sin(400 * x)  # ripples far below the prominence
+    idx = local_minima(noisy, prominence=1e-4)
+    assert np.allclose(x[idx], [0.21, 0.60])
+    xm, fm, evals = refine_minima(f, [(x[i - 1], x[i + 1]) for i in idx], tol=1e-6, points=7)
+    assert np.max(np.abs(xm - centres)) < 1e-8  # parabolas are exact on quadratics (measured 0)
+    rounds = int(np.ceil(np.log(0.02 / 1e-6) / np.log(3)))  # a bracket of 0.02 shrinks 3x per round of 7 points
+    assert evals == 7 * 2 * rounds
+    assert parabola_vertex(np.array([0.0, 1.0, 2.0]), np.array([1.0, 0.0, 1.0])) == 1.0
+
+
+@pytest.fixture(scope="module")
+def eps_scan(tmp_path_factory):
+    from granlammps.reproduce import run_experiment
+
+    out = tmp_path_factory.mktemp("dimer")
+    folder = run_experiment("dimer-eps-scan", "quick", out)
+    return json.loads((folder / "result.json").read_text())["values"]
+
+
+def test_quick_eps_scan_finds_solitary_waves_that_keep_their_amplitude(eps_scan):
+    v = eps_scan
+    sw, loss = np.array(v["sw_eps"]), np.array(v["sw_loss"])
+    assert len(sw) == 3 and np.all(np.diff(sw) > 0)  # SW6, SW7, SW8 in [0.12, 0.9]
+    # at a solitary wave the leading pulse crosses 200 beads without losing amplitude: measured
+    # |loss| <= 4.0e-5 (the peak sampled at step ends is itself accurate to ~1e-4)
+    assert np.max(np.abs(loss)) < 4e-4
+    # between two solitary waves the far amplitude drops: measured 2.75e-5 and 3.33e-5 against ~7e-5 at SW6
+    md = np.array(v["max_decay_amplitude_500"])
+    assert len(v["max_decay_eps"]) == 2 and np.all((sw[:-1] < v["max_decay_eps"]) & (v["max_decay_eps"] < sw[1:]))
+    assert np.all(md < 0.6 * 7.1e-5)
+    # the single-peak solitary wave SW6 (thesis: eps ~ 0.165): measured 0.16487 at this grid and tolerance
+    assert abs(sw[0] - 0.165) < 0.005
+    assert set(v["sw_labels"]) == {"SW6", "SW7", "SW8"}
