@@ -90,3 +90,20 @@ def test_quick_eps_scan_finds_solitary_waves_that_keep_their_amplitude(eps_scan)
     # the single-peak solitary wave SW6 (thesis: eps ~ 0.165): measured 0.16487 at this grid and tolerance
     assert abs(sw[0] - 0.165) < 0.005
     assert set(v["sw_labels"]) == {"SW6", "SW7", "SW8"}
+
+
+def test_sw_example_travels_without_losing_amplitude(tmp_path):
+    # eps = 0.0525 is a solitary wave of the alpha = 0.6436 chain (SW5): the heavy beads 20 and 60 see the
+    # same peak velocity (measured ratio 0.99885), while at an eps between two solitary waves the wave
+    # loses 40x more over the same 40 beads (measured ratio 0.954 at eps = 0.085)
+    from granlammps.observe import ParticleVelocity
+    from granlammps.reproduce import run_experiment
+
+    folder = run_experiment("dimer-sw-example", "quick", tmp_path)
+    v = json.loads((folder / "result.json").read_text())["values"]
+    assert v["energy_rel_drift"] < 5e-7  # measured 5.6e-8
+    assert abs(v["peak_velocity"]["60"] / v["peak_velocity"]["20"] - 1) < 0.012
+    off = run(dimer_scene(0.085, v["alpha"], n=100, duration=600.0,
+                          observers=(ParticleVelocity(Every(10), particles=(20, 60)),)), "chain")
+    peak = off["velocity"][0].max(axis=0)
+    assert peak[1] / peak[0] < 1 - 0.023
