@@ -107,3 +107,19 @@ def test_sw_example_travels_without_losing_amplitude(tmp_path):
                           observers=(ParticleVelocity(Every(10), particles=(20, 60)),)), "chain")
     peak = off["velocity"][0].max(axis=0)
     assert peak[1] / peak[0] < 1 - 0.023
+
+
+def test_long_chain_decays_exponentially_at_one_rate(tmp_path):
+    # (5.4) without precompression is scale-invariant (u -> l u, t -> l^{-1/4} t), so a formed leading wave
+    # loses the same fraction per bead at any amplitude: -ln F is linear along the chain (measured: the
+    # rates of the first and last thirds differ by 2.2e-4 (eps 0.095) and 2.4e-3 (eps 0.3) relative)
+    from granlammps.reproduce import run_experiment
+
+    folder = run_experiment("dimer-long-decay", "quick", tmp_path)
+    v = json.loads((folder / "result.json").read_text())["values"]
+    for eps in ("0.095", "0.3"):
+        a, b = v["decay_rate_first_third"][eps], v["decay_rate_last_third"][eps]
+        assert a > 0 and abs(b / a - 1) < 0.025
+        assert v["energy_rel_drift"][eps] < 5e-6  # measured 4.9e-7, 3.7e-7
+    # the 0.3 chain lies between two solitary waves (near the maximum decay 0.30), 0.095 nearer one
+    assert v["amplitude_ratio_end_to_start"]["0.3"] < v["amplitude_ratio_end_to_start"]["0.095"] < 1

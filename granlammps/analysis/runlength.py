@@ -135,3 +135,11 @@ def run_to_far_end(run_for: Callable[[float], object], n_ordered: int, n_beads: 
     ext.result.provenance["reached_far_end"] = ext.reached
     ext.result.provenance["ordered_travel_time_s"] = travel
     return ext.result
+
+
+def wave_passed(f_probe, f_ref, t_probe, duration: float, fraction: float = 0.5) -> np.ndarray:
+    """Per member: has the leading wave passed a reference contact?  True when a probe contact further on
+    has peaked at >= ``fraction`` of the reference's peak force (``f_probe``, ``f_ref``, any force unit)
+    before the last 1 % of the run (``t_probe`` its peak time, ``duration`` the run's, same time unit)."""
+    f_probe, f_ref, t_probe = (np.asarray(a, float) for a in (f_probe, f_ref, t_probe))
+    return (f_probe >= fraction * f_ref) & (f_probe > 0) & (t_probe < 0.99 * duration)

@@ -22,7 +22,7 @@ DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
 _REGISTRY: dict[str, Callable] = {}
 #: Modules that register experiments (imported on first use).
 _MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence", "plane_waves", "angular", "angular_two_layer",
-            "point_impact", "point_snapshots", "dimer_scan")
+            "point_impact", "point_snapshots", "dimer_scan", "dimer_waves")
 MODES = ("quick", "full")
 
 

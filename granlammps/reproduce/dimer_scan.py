@@ -1,4 +1,4 @@
-"""``dimer-eps-scan`` and ``dimer-sw-example``: solitary waves of the nonlocal dimer chain (SPEC.md §5).
+"""``dimer-eps-scan``: solitary waves of the nonlocal dimer chain (SPEC.md §5).
 
 The chain (5.4) (:mod:`granlammps.scene.dimer`, sizes ``inputs/dimer.toml``) is
 integrated for a whole vector of eps at once: members are grouped by their own
@@ -20,8 +20,8 @@ import numpy as np
 
 from granlammps import run
 from granlammps.analysis.minima import local_minima, refine_minima
-from granlammps.analysis.runlength import extend_until_reached
-from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
+from granlammps.analysis.runlength import extend_until_reached, wave_passed
+from granlammps.observe import Every, PeakContactForce
 from granlammps.physics.timestep import suggest_dt
 from granlammps.plots import new_figure
 from granlammps.reproduce import Context, Report, register
@@ -77,8 +77,7 @@ class Scanner:
 
         def needed(res: Result, duration: float):
             F, T = res["peak_contact_force"], res["peak_contact_force_time"]
-            passed = (F[:, 2] >= 0.5 * F[:, 1]) & (T[:, 2] < 0.99 * duration)
-            return None if passed.all() else 1.5 * duration
+            return None if wave_passed(F[:, 2], F[:, 1], T[:, 2], duration).all() else 1.5 * duration
 
         key = f"{self.alpha!r}|{dt!r}|{eps.tobytes().hex()}|{sorted(self.sz.items())!r}"
         return self.ctx.cached("dimer-scan", lambda: extend_until_reached(
@@ -167,32 +166,3 @@ def _scan_figure(eps, F, sw):
     bx.legend(fontsize=7)
     fig.tight_layout()
     return fig
-
-
-@register("dimer-sw-example")
-def dimer_sw_example(ctx: Context) -> Report:
-    sz = sizes(FAMILY, ctx.mode, "dimer-sw-example")
-    beads = tuple(sz["beads"])
-    obs = (ParticleVelocity(Every(10), particles=beads), Energy(Every(10)))
-    scene = dimer_scene(sz["eps"], sz["alpha"], sz["n"], sz["v0"], sz["duration"], observers=obs)
-    res = run(scene, "chain")
-    from granlammps.analysis.drift import energy_drift
-
-    v = np.asarray(res["velocity"][0])
-    t = np.asarray(res["time"])
-    values = {"eps": sz["eps"], "alpha": sz["alpha"], "beads": list(beads), "energy_rel_drift": energy_drift(res),
-              "peak_velocity": {str(b): float(v[:, j].max()) for j, b in enumerate(beads)},
-              "peak_time": {str(b): float(t[np.argmax(v[:, j])]) for j, b in enumerate(beads)}}
-    fig, axes = new_figure(1, 2, width=7.0, height=3.0)
-    for ax, pick, kind in zip(axes, (slice(0, None, 2), slice(1, None, 2)), ("heavy", "light")):
-        for j, b in list(enumerate(beads))[pick]:
-            ax.plot(t, v[:, j] / sz["v0"], lw=0.8, label=f"bead {b}")
-        ax.set_title(f"{kind} beads, eps = {sz['eps']}, alpha = {sz['alpha']}", fontsize=9)
-        ax.set_ylabel("v / v0")
-        ax.legend(fontsize=7)
-    axes[-1].set_xlabel("tau")
-    fig.tight_layout()
-    notes = [f"{sz['n']}-bead chain (5.4), bead 0 struck at v0 = {sz['v0']} (non-dimensional); dt {scene.dt:.4g} "
-             "tau from the dt rule", FORCE_NOTE]
-    return Report(values=values, results={"chain": res}, figures={"dimer-sw-example": fig}, engine="chain",
-                  notes=notes, thesis={"eps": 0.0525})
