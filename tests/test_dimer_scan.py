@@ -123,3 +123,15 @@ def test_long_chain_decays_exponentially_at_one_rate(tmp_path):
         assert v["energy_rel_drift"][eps] < 5e-6  # measured 4.9e-7, 3.7e-7
     # the 0.3 chain lies between two solitary waves (near the maximum decay 0.30), 0.095 nearer one
     assert v["amplitude_ratio_end_to_start"]["0.3"] < v["amplitude_ratio_end_to_start"]["0.095"] < 1
+
+
+def test_single_peak_solitary_wave_shares_its_energy_as_the_virial_theorem_says(tmp_path):
+    # a pulse travelling without change in a Hertz chain obeys 2<T> = (5/2)<V> (d<G>/dt = 0), so its KE share
+    # averages 5/9 (measured 0.5555506, 5e-6 from 5/9; the pulse holds 98.9 % of the energy)
+    from granlammps.reproduce import run_experiment
+
+    folder = run_experiment("dimer-spsw-energy", "quick", tmp_path)
+    v = json.loads((folder / "result.json").read_text())["values"]
+    assert abs(v["ke_mean_fraction"] - 5 / 9) < 5e-5
+    assert abs(v["loss"]) < 4e-4 and 0.16 < v["eps"] < 0.17  # SW6: the wave keeps its amplitude (measured 1.7e-5)
+    assert v["pulse_energy_over_total"] > 0.95

@@ -49,3 +49,43 @@ def virial_sums(time, ke, pe, virial, c: float, dt: float) -> dict:
         "V_sum_virial": float(v_vir), "err_energy": abs(t_sum + v_sum - mc) / mc,
         "err_virial": max(abs(t_sum - t_vir), abs(v_sum - v_vir)) / mc,
     }
+
+
+def pulse_energies(u: np.ndarray, v: np.ndarray, masses: np.ndarray, k: np.ndarray, k2: np.ndarray | None = None,
+                   threshold: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic and potential energy of the primary pulse at each snapshot (units of m v^2).
+
+    ``u``, ``v`` (T, N) displacement and velocity snapshots of one chain, ``masses`` (N,), ``k`` (N-1,)
+    nearest-neighbour and ``k2`` (N-2,) second-neighbour Hertz constants (0 = never touching).  A contact
+    is on when its overlap exceeds ``threshold`` x the largest overlap of the snapshot; the pulse is the
+    run of beads around the most compressed contact in which every gap between neighbouring beads is
+    bridged by an on contact (nearest, or second-neighbour over or from it).  Its energies: 1/2 m v^2 of
+    its beads and 2/5 k delta^{5/2} of the contacts inside it.  Returns (KE (T,), PE (T,))."""
+    u, v = np.atleast_2d(u), np.atleast_2d(v)
+    T, N = u.shape
+    k2 = np.zeros(N - 2) if k2 is None else np.asarray(k2, float)
+    ke, pe = np.zeros(T), np.zeros(T)
+    for t in range(T):
+        d = np.maximum(u[t, :-1] - u[t, 1:], 0.0)
+        d2 = np.where(k2 > 0, np.maximum(u[t, :-2] - u[t, 2:], 0.0), 0.0)
+        top = max(d.max(), d2.max() if d2.size else 0.0)
+        if top == 0.0:
+            continue
+        on, on2 = d > threshold * top, d2 > threshold * top
+        bridged = on.copy()  # gap j | j+1
+        bridged[:-1] |= on2
+        bridged[1:] |= on2
+        c = int(np.argmax(d)) if d.max() >= (d2.max() if d2.size else 0.0) else int(np.argmax(d2))
+        lo, hi = _run_around(bridged, c)  # gaps lo .. hi: beads lo .. hi + 1
+        ke[t] = 0.5 * np.sum(masses[lo:hi + 2] * v[t, lo:hi + 2] ** 2)
+        pe[t] = 0.4 * (np.sum(k[lo:hi + 1] * d[lo:hi + 1] ** 2.5) + np.sum(k2[lo:hi] * d2[lo:hi] ** 2.5))
+    return ke, pe
+
+
+def _run_around(mask: np.ndarray, c: int) -> tuple[int, int]:
+    """(first, last) index of the run of True in ``mask`` containing index ``c`` (``mask[c]`` True)."""
+    left = mask[c::-1]
+    right = mask[c:]
+    lo = c - (int(np.argmin(left)) - 1 if not left.all() else c)
+    hi = c + (int(np.argmin(right)) - 1 if not right.all() else mask.size - 1 - c)
+    return lo, hi

@@ -166,3 +166,49 @@ def _scan_figure(eps, F, sw):
     bx.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+@register("dimer-spsw-energy")
+def dimer_spsw_energy(ctx: Context) -> Report:
+    """The single-peak solitary wave SW6: its eps refined in the bracket of the sizes file, then one run
+    with snapshots; the primary pulse's KE and PE shares over the time its front crosses the window."""
+    from granlammps.analysis.drift import energy_drift
+    from granlammps.analysis.energetics import pulse_energies
+    from granlammps.observe import Energy, Snapshot
+
+    sz = sizes(FAMILY, ctx.mode, "dimer-spsw-energy")
+    scan = Scanner(ctx, sz, sz["alpha"])
+    (eps,), (loss,), _ = refine_minima(scan.loss, [tuple(sz["sw6_bracket"])], sz["refine_tol"], sz["refine_points"])
+    obs = (Snapshot(Every(sz["snapshot_every"])), Energy(Every(sz["snapshot_every"])))
+    scene = dimer_scene(eps, sz["alpha"], sz["n"], sz["v0"], sz["duration_guess"], observers=obs, name="dimer-spsw")
+    res = ctx.cached("dimer-spsw", lambda: run(scene, "chain"), key=scene.fingerprint())
+    u, v = np.asarray(res["u_history"][0]), np.asarray(res["v_history"][0])
+    ke, pe = pulse_energies(u, v, scene.masses, scene.stiffness, scene.stiffness2)
+    front = np.argmax(np.maximum(u[:, :-1] - u[:, 1:], 0.0), axis=1)  # the pulse's most compressed contact
+    lo, hi = sz["window_beads"]
+    past = np.flatnonzero(front > hi)
+    end = past[0] if past.size else front.size  # after that the pulse leaves the chain and its tail remains
+    sel = (front >= lo) & (np.arange(front.size) < end)
+    share = ke[sel] / (ke[sel] + pe[sel])
+    t = np.asarray(res["time"])
+    values = {"eps": float(eps), "loss": float(loss), "alpha": sz["alpha"], "ke_mean_fraction": float(share.mean()),
+              "pe_mean_fraction": float(1.0 - share.mean()), "ke_fraction_range": [float(share.min()), float(share.max())],
+              "pulse_energy_over_total": float(np.mean((ke[sel] + pe[sel]) / (res["ke"][0][sel] + res["pe"][0][sel]))),
+              "window_beads": [lo, hi], "energy_rel_drift": energy_drift(res), "chains_integrated": scan.chains + 1}
+    fig, axes = new_figure(1, 1, width=6.0, height=3.2)
+    tot = ke + pe
+    axes[0].plot(t[sel], ke[sel] / tot[sel], label="KE / (KE + PE)")
+    axes[0].plot(t[sel], pe[sel] / tot[sel], label="PE / (KE + PE)")
+    for frac in (5 / 9, 4 / 9):
+        axes[0].axhline(frac, color="0.6", lw=0.6, ls="--")
+    axes[0].set_xlabel("tau")
+    axes[0].set_ylabel("share of the pulse's energy")
+    axes[0].set_title(f"single-peak solitary wave, eps = {eps:.5f}, alpha = {sz['alpha']}", fontsize=9)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    notes = [FORCE_NOTE, "pulse: the beads around the most compressed nearest-neighbour contact whose contacts "
+             "all carry an overlap above 1e-6 of the largest (granlammps.analysis.energetics.pulse_energies); "
+             f"KE of its beads, PE of its contacts (both families); time means while that contact lies between "
+             f"beads {lo} and {hi}", f"eps: SW6 refined to {sz['refine_tol']} in the bracket {sz['sw6_bracket']}"]
+    return Report(values=values, results={"spsw": res}, figures={"dimer-spsw-energy": fig}, engine="chain",
+                  notes=notes, thesis={"ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "eps": 0.165})
