@@ -135,3 +135,22 @@ def test_single_peak_solitary_wave_shares_its_energy_as_the_virial_theorem_says(
     assert abs(v["ke_mean_fraction"] - 5 / 9) < 5e-5
     assert abs(v["loss"]) < 4e-4 and 0.16 < v["eps"] < 0.17  # SW6: the wave keeps its amplitude (measured 1.7e-5)
     assert v["pulse_energy_over_total"] > 0.95
+
+
+def test_asymptotic_solitary_wave_is_one_of_the_full_chain(tmp_path):
+    # the small-eps asymptotics predicts SW5 at eps = 0.05155 (alpha = 0.6436); the full chain (5.4) at that
+    # eps carries its wave 40 beads with a heavy peak-velocity loss of 1e-3 (measured 9.6e-4), 40x less than
+    # at eps = 0.085 between two solitary waves (4.6e-2); SW6 comes out 7 % low (measured 0.928 of the chain's)
+    from granlammps.observe import ParticleVelocity
+    from granlammps.reproduce import run_experiment
+
+    folder = run_experiment("dimer-asymptotic", "quick", tmp_path)
+    v = json.loads((folder / "result.json").read_text())["values"]
+    roots = np.array(v["sw_eps_asymptotic"])
+    assert np.all(np.diff(roots) > 0) and 0.15 < roots[-1] < 0.16
+    sw5 = roots[-2]
+    res = run(dimer_scene(sw5, v["alpha"], n=100, duration=600.0,
+                          observers=(ParticleVelocity(Every(10), particles=(20, 60)),)), "chain")
+    peak = res["velocity"][0].max(axis=0)
+    assert abs(peak[1] / peak[0] - 1) < 1e-2
+    assert 0.85 < v["sw6_asymptotic_over_chain"] < 1.0

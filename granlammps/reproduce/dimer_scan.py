@@ -212,3 +212,51 @@ def dimer_spsw_energy(ctx: Context) -> Report:
              f"beads {lo} and {hi}", f"eps: SW6 refined to {sz['refine_tol']} in the bracket {sz['sw6_bracket']}"]
     return Report(values=values, results={"spsw": res}, figures={"dimer-spsw-energy": fig}, engine="chain",
                   notes=notes, thesis={"ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "eps": 0.165})
+
+
+@register("dimer-asymptotic")
+def dimer_asymptotic(ctx: Context) -> Report:
+    """The small-eps asymptotics (5.19-5.30): the fast light displacement u(t0 = 0) against eps on a log
+    scale and its roots (solitary waves) at the crystal's alpha, the largest three (SW4..SW6) over alpha,
+    and SW6 of the full chain (this module's scan) beside it."""
+    from granlammps.theory import dimer_asymptotic as asym
+
+    sz = sizes(FAMILY, ctx.mode, "dimer-asymptotic")
+    alpha = sz["alpha"]
+    eps, resid = asym.scan_eps(alpha, tuple(sz["eps_range"]), sz["scan_points"])
+    roots = asym.solitary_eps(alpha, tuple(sz["eps_range"]), sz["scan_points"])
+    by_alpha = {f"{a:g}": [float(e) for e in asym.solitary_eps(a, tuple(sz["alpha_eps_range"]),
+                                                                sz["alpha_scan_points"])[-3:]]
+                for a in sz["alphas"]}
+    scan = Scanner(ctx, sz, alpha)
+    (sw6,), _, _ = refine_minima(scan.loss, [tuple(sz["sw6_bracket"])], sz["refine_tol"], sz["refine_points"])
+    values = {"alpha": alpha, "sw_eps_asymptotic": [float(e) for e in roots],
+              "sw4_to_sw6_asymptotic_by_alpha": by_alpha, "sw6_chain": float(sw6),
+              "sw6_asymptotic_over_chain": float(roots[-1] / sw6) if roots.size else None,
+              "eps_range": sz["eps_range"], "scan_points": sz["scan_points"]}
+    fig, (ax, bx) = new_figure(1, 2, width=6.5, height=3.2)
+    ax.semilogx(eps, resid / np.max(np.abs(resid)), lw=0.8)
+    ax.plot(roots, np.zeros_like(roots), "o", ms=3, color="k", label="roots (solitary waves)")
+    ax.axvline(sw6, color="C3", lw=0.8, label=f"SW6 of the chain (5.4): {sw6:.4f}")
+    ax.axhline(0, color="0.6", lw=0.5)
+    ax.set_xlabel("eps")
+    ax.set_ylabel("u(t0 = 0) (scaled to its largest)")
+    ax.set_title(f"fast light dynamics, alpha = {alpha}", fontsize=9)
+    ax.legend(fontsize=7)
+    al = np.array([float(a) for a in by_alpha])
+    for j, name in enumerate(("SW4", "SW5", "SW6")):
+        bx.plot([by_alpha[k][j] if len(by_alpha[k]) == 3 else np.nan for k in by_alpha], al, "o-", ms=3, label=name)
+    bx.set_xscale("log")
+    bx.set_xlabel("eps")
+    bx.set_ylabel("alpha")
+    bx.set_title("asymptotic solitary waves over alpha", fontsize=9)
+    bx.legend(fontsize=7)
+    fig.tight_layout()
+    notes = ["granlammps.theory.dimer_asymptotic: slow heavy chain of stiffness 1 + alpha/2^1.5 with Sen's profile "
+             "(SPEC.md's reading, p = half the polynomial), fast light oscillator u'' + (Omega^2/eps) u = f/eps from "
+             "rest; solitary waves where u(t0 = 0) = 0 (then the light bead is also left at rest); roots refined "
+             "by Brent's method on a log-spaced scan", "the roots below SW1 accumulate towards eps -> 0 (equally "
+             "spaced in 1/sqrt(eps)); the thesis reports the method failing beyond SW6",
+             f"sw6_chain: SW6 of the {sz['n']}-bead chain (5.4), refined to {sz['refine_tol']} as in dimer-eps-scan"]
+    return Report(values=values, figures={"dimer-asymptotic": fig}, engine="chain+theory", notes=notes,
+                  thesis={"SW1_eps": 0.008, "SW6_eps": 0.165})
