@@ -139,7 +139,7 @@ def test_single_peak_solitary_wave_shares_its_energy_as_the_virial_theorem_says(
 
 def test_asymptotic_solitary_wave_is_one_of_the_full_chain(tmp_path):
     # the small-eps asymptotics predicts SW5 at eps = 0.05155 (alpha = 0.6436); the full chain (5.4) at that
-    # eps carries its wave 40 beads with a heavy peak-velocity loss of 1e-3 (measured 9.6e-4), 40x less than
+    # eps carries its wave 40 beads with a heavy peak-velocity change of 6.3e-4 (measured), 70x less than
     # at eps = 0.085 between two solitary waves (4.6e-2); SW6 comes out 7 % low (measured 0.928 of the chain's)
     from granlammps.observe import ParticleVelocity
     from granlammps.reproduce import run_experiment
