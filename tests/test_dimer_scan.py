@@ -154,3 +154,29 @@ def test_asymptotic_solitary_wave_is_one_of_the_full_chain(tmp_path):
     peak = res["velocity"][0].max(axis=0)
     assert abs(peak[1] / peak[0] - 1) < 1e-2
     assert 0.85 < v["sw6_asymptotic_over_chain"] < 1.0
+
+
+def test_material_pairs_place_steel_where_spec_says():
+    from granlammps.build.equivalents import dimer_pair
+    from granlammps.physics.materials import STEEL, fig_5_8_pair
+
+    eps, alpha = dimer_pair(STEEL, STEEL)
+    assert eps == pytest.approx((np.sqrt(2) - 1) ** 3, rel=1e-14) and alpha == pytest.approx(0.6436, abs=5e-5)
+    heavy, light = fig_5_8_pair("21")  # Delrin big spheres, stainless-steel intruders: a light intruder is heavy
+    assert (heavy.name, light.name) == ("delrin", "stainless_steel")
+    assert dimer_pair(heavy, light)[0] == pytest.approx((np.sqrt(2) - 1) ** 3 * 8000 / 1420, rel=1e-14)
+    with pytest.raises(ScenarioError, match="pair"):
+        fig_5_8_pair("81")
+
+
+def test_quick_map_and_profiles(tmp_path):
+    # the solitary-wave branch near eps ~ 0.4-0.7 moves to larger eps as alpha grows (measured 0.393 at
+    # alpha 0.5, 0.644 at 1.0), as the quasi-continuum Q = 0 curve alpha ~ eps does; SW6 is the single-peak
+    # wave (one velocity maximum on both beads), SW7 has two on the heavy bead
+    from granlammps.reproduce import run_experiment
+
+    v = json.loads((run_experiment("dimer-sw-map", "quick", tmp_path) / "result.json").read_text())["values"]
+    assert v["alpha"] == [0.5, 1.0] and len(v["sw_eps_by_alpha"][0]) == 2
+    assert v["sw_eps_by_alpha"][1][0] > v["sw_eps_by_alpha"][0][0] + 0.1
+    p = json.loads((run_experiment("dimer-sw-profiles", "quick", tmp_path) / "result.json").read_text())["values"]
+    assert p["velocity_maxima"]["SW6"] == {"heavy": 1, "light": 1} and p["velocity_maxima"]["SW7"]["heavy"] == 2

@@ -108,3 +108,14 @@ def test_groups_of_one_rank_run_two_members_at_once_and_restart_only_what_is_mis
     bad = granlammps("run", tmp_path / "bad.toml", "--engine", "lammps", "--out", tmp_path / "bad", "--group-size", 3,
                      ranks=2)
     assert bad.returncode == 2 and "group_size" in bad.stderr
+
+
+def test_dimer_map_split_over_two_ranks_gives_the_one_rank_map(tmp_path):
+    # each rank scans its share of the alphas with its own chain batches; gathered, the map is the one
+    # rank's, number for number (the chain engine is deterministic), and only rank 0 writes
+    for out, ranks in (("one", 1), ("two", 2)):
+        proc = granlammps("reproduce", "dimer-sw-map", "--quick", "--out", tmp_path / out, ranks=ranks)
+        assert proc.returncode == 0, proc.stderr
+    a, b = (json.loads((tmp_path / d / "dimer-sw-map" / "result.json").read_text())["values"] for d in ("one", "two"))
+    assert b["ranks"] == 2 and a["ranks"] == 1
+    assert b["sw_eps_by_alpha"] == a["sw_eps_by_alpha"] and b["chains_integrated"] == a["chains_integrated"]

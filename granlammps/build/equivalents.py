@@ -78,3 +78,14 @@ def dimer_parameters(eq: Equivalent) -> tuple[float, float]:
     eps = eq.masses[1] / eq.masses[0]
     alpha = eq.k_local[0] / eq.k_nonlocal[0]
     return float(eps), float(alpha)
+
+
+def dimer_pair(heavy, light, R_b: float = 5e-3) -> tuple[float, float]:
+    """(eps, alpha) of the square packing with intruders (5.3) made of a ``heavy`` big-sphere material and a
+    ``light`` intruder material (:class:`granlammps.physics.materials.Material`), R_s = (sqrt2 - 1) R_b:
+    eps = m2/m1 = (R_s/R_b)^3 rho2/rho1, alpha = 2^(-1/4) K2/K1 with K1 big-big and K2 big-intruder Hertz
+    constants (independent of R_b)."""
+    R_s = (np.sqrt(2.0) - 1.0) * R_b
+    k1 = contact.stiffness(heavy.E, heavy.nu, R_b, heavy.E, heavy.nu, R_b)
+    k2 = contact.stiffness(heavy.E, heavy.nu, R_b, light.E, light.nu, R_s)
+    return float((R_s / R_b) ** 3 * light.rho / heavy.rho), float(2.0 ** -0.25 * k2 / k1)

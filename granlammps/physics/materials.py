@@ -59,3 +59,16 @@ def material(name: str) -> Material:
     """Look a material up by name in :data:`HANDBOOK`."""
     require(name in HANDBOOK, "material", f"one of {sorted(HANDBOOK)}", name)
     return HANDBOOK[name]
+
+
+#: The materials numbered as in Fig. 5.8 (SPEC.md §5) and its pairs "heavy light" (e.g. 21: Delrin big
+#: spheres, stainless-steel intruders).
+FIG_5_8_MATERIALS = {1: "stainless_steel", 2: "delrin", 3: "polycarbonate", 4: "aluminium", 5: "alumina",
+                     6: "ptfe", 7: "brass"}
+FIG_5_8_PAIRS = ("21", "25", "34", "37", "41", "54", "61", "65", "67", "71")
+
+
+def fig_5_8_pair(code: str) -> tuple[Material, Material]:
+    """(heavy, light) materials of a Fig. 5.8 pair code such as "21"."""
+    require(len(code) == 2 and all(c in "1234567" for c in code), "pair", "two digits 1..7 (heavy, light)", code)
+    return material(FIG_5_8_MATERIALS[int(code[0])]), material(FIG_5_8_MATERIALS[int(code[1])])

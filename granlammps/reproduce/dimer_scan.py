@@ -21,7 +21,7 @@ import numpy as np
 from granlammps import run
 from granlammps.analysis.minima import local_minima, refine_minima
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
-from granlammps.observe import Every, PeakContactForce
+from granlammps.observe import Every, ParticleVelocity, PeakContactForce
 from granlammps.physics.timestep import suggest_dt
 from granlammps.plots import new_figure
 from granlammps.reproduce import Context, Report, register
@@ -260,3 +260,101 @@ def dimer_asymptotic(ctx: Context) -> Report:
              f"sw6_chain: SW6 of the {sz['n']}-bead chain (5.4), refined to {sz['refine_tol']} as in dimer-eps-scan"]
     return Report(values=values, figures={"dimer-asymptotic": fig}, engine="chain+theory", notes=notes,
                   thesis={"SW1_eps": 0.008, "SW6_eps": 0.165})
+
+
+def _alpha_share(ctx: Context, alphas: list) -> list:
+    """The alphas this rank scans (round robin over the ranks of ``ctx.comm``)."""
+    rank, size = (0, 1) if ctx.comm is None else (ctx.comm.rank, ctx.comm.size)
+    return [a for j, a in enumerate(alphas) if j % size == rank]
+
+
+@register("dimer-sw-map")
+def dimer_sw_map(ctx: Context) -> Report:
+    """Solitary waves in (eps, alpha): one eps scan per alpha, the alphas split over MPI ranks (each rank
+    scans its share with its own chain batches; the results are gathered on every rank), with the
+    material pairs of Fig. 5.8 placed by their handbook properties."""
+    from dataclasses import replace
+
+    from granlammps.build.equivalents import dimer_pair
+    from granlammps.physics.materials import FIG_5_8_PAIRS, fig_5_8_pair
+
+    sz = sizes(FAMILY, ctx.mode, "dimer-sw-map")
+    grid = np.arange(sz["alpha_first"], sz["alpha_last"] + 1e-9, sz["alpha_step"])
+    alphas = sorted({round(float(a), 6) for a in grid} | {round(float(sz["alpha_last"]), 6)})  # 0.1 .. 1.2, 1.28
+    local = replace(ctx, comm=None)  # per-rank caching: no collective inside the scans
+    t0 = time.perf_counter()
+    mine = {}
+    for a in _alpha_share(ctx, alphas):
+        scan = Scanner(local, sz, a)
+        eps = eps_grid(sz)
+        F, _ = scan.amplitudes(eps)
+        sw = solitary_waves(scan, eps, F)
+        mine[a] = ([float(e) for e in sw["sw_eps"]], scan.chains, scan.bead_steps)
+    parts = [mine] if ctx.comm is None or ctx.comm.size == 1 else ctx.comm.allgather(mine)
+    found = {a: v for part in parts for a, v in part.items()}
+    wall = time.perf_counter() - t0
+    pairs = {c: dict(zip(("eps", "alpha"), dimer_pair(*fig_5_8_pair(c)))) for c in FIG_5_8_PAIRS}
+    values = {"alpha": alphas, "sw_eps_by_alpha": [found[a][0] for a in alphas],
+              "chains_integrated": int(sum(found[a][1] for a in alphas)),
+              "bead_steps": int(sum(found[a][2] for a in alphas)), "wall_s": wall,
+              "ranks": 1 if ctx.comm is None else ctx.comm.size, "material_pairs": pairs,
+              "eps_ranges": sz["eps_ranges"], "refine_tol": sz["refine_tol"]}
+    fig, axes = new_figure(1, 1, width=6.0, height=4.0)
+    ax = axes[0]
+    for a in alphas:
+        ax.plot(found[a][0], [a] * len(found[a][0]), "o", color="C0", ms=3)
+    for code, p in pairs.items():
+        ax.plot(p["eps"], p["alpha"], "s", color="C3", ms=4)
+        ax.annotate(code, (p["eps"], p["alpha"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_xlabel("eps = m2/m1")
+    ax.set_ylabel("alpha = 2^-1/4 K2/K1")
+    ax.set_title("solitary waves of the dimer chain (dots) and material pairs heavy-light (squares)", fontsize=8)
+    fig.tight_layout()
+    notes = [FORCE_NOTE, f"alpha {sz['alpha_first']} .. {sz['alpha_last']} step {sz['alpha_step']}; eps grid "
+             f"{sz['eps_ranges']}; solitary waves as in dimer-eps-scan, refined to {sz['refine_tol']}",
+             "material pairs: heavy big spheres, light intruders, R_s = (sqrt2 - 1) R_b, handbook values of "
+             "granlammps.physics.materials (sources cited there)"]
+    return Report(values=values, figures={"dimer-sw-map": fig}, engine="chain", notes=notes,
+                  thesis={"sw_count_at_alpha_0.6436": 8})
+
+
+@register("dimer-sw-profiles")
+def dimer_sw_profiles(ctx: Context) -> Report:
+    """Velocity profiles of the solitary waves found by the eps scan (a heavy and a light bead near the
+    far monitored contact), one run each."""
+    sz = sizes(FAMILY, ctx.mode, "dimer-sw-profiles")
+    scan = Scanner(ctx, sz, sz["alpha"])
+    eps = eps_grid(sz)
+    F, _ = scan.amplitudes(eps)
+    sw = solitary_waves(scan, eps, F)["sw_eps"]
+    first = _missing_below(sz)
+    bead = sz["monitor"][1]
+    fig, axes = new_figure(2, max(1, (len(sw) + 1) // 2), width=3.6, height=2.4)
+    values = {"sw_eps": [float(e) for e in sw], "beads": [bead, bead + 1], "velocity_maxima": {}, "heavy_peak": {}}
+    results = {}
+    for j, (e, ax) in enumerate(zip(sw, axes)):
+        label = f"SW{first + j + 1}"
+        obs = (ParticleVelocity(Every(5), particles=(bead, bead + 1)),)
+        scene = dimer_scene(float(e), sz["alpha"], sz["n"], sz["v0"], sz["duration_guess"], observers=obs)
+        res = ctx.cached(f"dimer-profile-{label}", lambda s=scene: run(s, "chain"), key=scene.fingerprint())
+        t, v = np.asarray(res["time"]), np.asarray(res["velocity"][0]) / sz["v0"]
+        peak = int(np.argmax(v[:, 0]))
+        window = slice(max(0, peak - 300), peak + 300)
+        ax.plot(t[window] - t[peak], v[window, 0], label=f"heavy {bead}")
+        ax.plot(t[window] - t[peak], v[window, 1], label=f"light {bead + 1}")
+        ax.set_title(f"{label}: eps = {e:.4f}", fontsize=8)
+        ax.legend(fontsize=6)
+        values["heavy_peak"][label] = float(v[:, 0].max())
+        values["velocity_maxima"][label] = {kind: int(len(local_minima(-v[window, c], 0.05 * v[:, c].max())))
+                                            for c, kind in ((0, "heavy"), (1, "light"))}
+        results[label] = res
+    for ax in axes[len(sw):]:
+        ax.set_visible(False)
+    fig.supxlabel("tau - tau of the heavy peak")
+    fig.supylabel("v / v0")
+    fig.tight_layout()
+    notes = [FORCE_NOTE, "velocity_maxima: local maxima of each bead's velocity within the pulse, at least 5 % "
+             "of its peak prominent", "SW eps from the scan of dimer-eps-scan at the same sizes"]
+    return Report(values=values, results=results, figures={"dimer-sw-profiles": fig}, engine="chain", notes=notes,
+                  thesis={"SW6": "single peak: heavy and light profiles like a homogeneous chain's"})
