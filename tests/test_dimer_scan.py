@@ -180,3 +180,28 @@ def test_quick_map_and_profiles(tmp_path):
     assert v["sw_eps_by_alpha"][1][0] > v["sw_eps_by_alpha"][0][0] + 0.1
     p = json.loads((run_experiment("dimer-sw-profiles", "quick", tmp_path) / "result.json").read_text())["values"]
     assert p["velocity_maxima"]["SW6"] == {"heavy": 1, "light": 1} and p["velocity_maxima"]["SW7"]["heavy"] == 2
+
+
+def test_wave_width_and_speed_against_the_quasi_continuum(tmp_path):
+    # on the Q = 0 curve at eps = 0.165 the simulated cos^4 support is (5.18)'s to 6e-4 (measured 9.2997 vs
+    # 9.2938); the speed follows F^{1/6} exactly (scale invariance: measured exponent 1/6 - 1.4e-16, the ratio
+    # to the theory the same at every amplitude to 4e-16) and sits 1.6 % above the long-wave value, as the
+    # discrete solitary wave does in the homogeneous chain (1.2 %, plane-speed-force)
+    from granlammps.reproduce import run_experiment
+
+    w = json.loads((run_experiment("dimer-wave-width", "quick", tmp_path) / "result.json").read_text())["values"]
+    assert w["width_over_a_sim"]["0.165"] == pytest.approx(w["width_over_a_theory"]["0.165"], rel=6e-3)
+    s = json.loads((run_experiment("dimer-speed-force", "quick", tmp_path) / "result.json").read_text())["values"]
+    assert s["exponent"] == pytest.approx(1 / 6, abs=1e-9)
+    ratio = np.array(s["speed_sim_over_theory"])
+    assert np.ptp(ratio) < 1e-9 and 1.0 < ratio[0] < 1.05
+
+
+def test_strain_width_of_a_sampled_cos4_ignores_a_trailing_wave():
+    from granlammps.analysis.pulses import strain_width
+
+    x = np.linspace(0, 60, 3001)
+    pulse = np.where(np.abs(x - 20) < 4.65, np.cos(np.pi * (x - 20) / 9.3) ** 4, 0.0)
+    tail = 0.2 * np.where(np.abs(x - 32) < 3, np.cos(np.pi * (x - 32) / 6) ** 2, 0.0)
+    assert strain_width(x, pulse) == pytest.approx(9.3, rel=1e-6)  # measured 4e-8
+    assert strain_width(x, pulse + tail) == pytest.approx(9.3, rel=1e-6)

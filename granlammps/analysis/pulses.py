@@ -92,3 +92,27 @@ def track(time: np.ndarray, forces: np.ndarray) -> PulseTrack:
     t_tr = float(time[idx]) if idx >= 0 else float("nan")
     b_tr = int(lead_b[idx]) if idx >= 0 else -1
     return PulseTrack(np.asarray(time), lead_b, lead_f, gbead, gmax, silent, idx, t_tr, b_tr)
+
+
+#: second moment of the cos^4 pulse over its support width squared: int y^2 cos^4(pi y) / int cos^4(pi y), |y| <= 1/2
+COS4_MOMENT = 1.0 / 12.0 - 5.0 / (8.0 * np.pi**2)
+
+
+def strain_width(x: np.ndarray, strain: np.ndarray, threshold: float = 1e-4) -> float:
+    """Support width of a cos^4 pulse from samples of its strain (same length unit as ``x``): the pulse's
+    second moment about its centroid over :data:`COS4_MOMENT`.  The pulse: the samples on either side of
+    the peak as long as the strain falls monotonically and stays above ``threshold`` x the peak (so that a
+    trailing wave is not counted).  Exact for a cos^4 sampled finely; discrete sampling converges fast (the
+    profile is smooth up to its third derivative)."""
+    s = np.asarray(strain, float)
+    c = int(np.argmax(s))
+    keep = s > threshold * s[c]
+    hi = c
+    while hi + 1 < s.size and keep[hi + 1] and s[hi + 1] <= s[hi]:
+        hi += 1
+    lo = c
+    while lo > 0 and keep[lo - 1] and s[lo - 1] <= s[lo]:
+        lo -= 1
+    xs, ss = np.asarray(x, float)[lo:hi + 1], s[lo:hi + 1]
+    mean = np.sum(ss * xs) / np.sum(ss)
+    return float(np.sqrt(np.sum(ss * (xs - mean) ** 2) / np.sum(ss) / COS4_MOMENT))

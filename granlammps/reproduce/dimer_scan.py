@@ -358,3 +358,49 @@ def dimer_sw_profiles(ctx: Context) -> Report:
              "of its peak prominent", "SW eps from the scan of dimer-eps-scan at the same sizes"]
     return Report(values=values, results=results, figures={"dimer-sw-profiles": fig}, engine="chain", notes=notes,
                   thesis={"SW6": "single peak: heavy and light profiles like a homogeneous chain's"})
+
+
+def _q_zero_eps(alpha: float) -> float:
+    """eps on the Q = 0 curve (5.12) at ``alpha`` (the curve rises monotonically from 0 at eps = 0)."""
+    from scipy.optimize import brentq
+
+    from granlammps.theory.dimer_qc import q_zero_alpha
+
+    return float(brentq(lambda e: q_zero_alpha(e) - alpha, 1e-9, 1 - 1e-9, xtol=1e-12))
+
+
+@register("dimer-qc-curves")
+def dimer_qc_curves(ctx: Context) -> Report:
+    """The quasi-continuum P = 0 and Q = 0 curves (5.12) against SW6 of the chain over alpha: SW6 is found
+    near the Q = 0 curve (a grid of ``sw6_points`` eps over ``sw6_window`` x eps_Q, then refined)."""
+    from granlammps.theory.dimer_qc import p_zero_alpha, q_zero_alpha
+
+    sz = sizes(FAMILY, ctx.mode, "dimer-qc-curves")
+    alphas = [float(a) for a in sz["alphas"]]
+    rows = []
+    for a in alphas:
+        scan = Scanner(ctx, sz, a)
+        e_q = _q_zero_eps(a)
+        grid = np.linspace(sz["sw6_window"][0] * e_q, sz["sw6_window"][1] * e_q, sz["sw6_points"])
+        loss = scan.loss(grid)
+        j = int(np.clip(np.argmin(loss), 1, grid.size - 2))
+        (sw6,), (l6,), _ = refine_minima(scan.loss, [(grid[j - 1], grid[j + 1])], sz["refine_tol"], sz["refine_points"])
+        rows.append((a, float(sw6), float(l6), e_q))
+    values = {"alpha": alphas, "sw6_eps": [r[1] for r in rows], "sw6_loss": [r[2] for r in rows],
+              "q_zero_eps": [r[3] for r in rows], "sw6_over_q_zero": [r[1] / r[3] for r in rows]}
+    e = np.linspace(0.005, 0.6, 300)
+    fig, axes = new_figure(1, 1, width=5.5, height=4.0)
+    ax = axes[0]
+    ax.plot(e, q_zero_alpha(e), label="Q = 0 (5.12)")
+    ax.plot(e, p_zero_alpha(e), label="P = 0 (5.12)")
+    ax.plot(values["sw6_eps"], alphas, "o", color="k", ms=4, label="SW6 of the chain (5.4)")
+    ax.set_ylim(0, 1.4)
+    ax.set_xlabel("eps")
+    ax.set_ylabel("alpha")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    notes = [FORCE_NOTE, "P and Q: granlammps.theory.dimer_qc (derived; their zero sets are the printed curves)",
+             f"SW6 per alpha: the loss minimum within {sz['sw6_window']} x the Q = 0 eps, refined to "
+             f"{sz['refine_tol']}"]
+    return Report(values=values, figures={"dimer-qc-curves": fig}, engine="chain+theory", notes=notes,
+                  thesis={"statement": "Q = 0 tracks the SW6 curve of the map"})

@@ -110,3 +110,99 @@ def _window(x: np.ndarray, skip: int) -> tuple[np.ndarray, np.ndarray]:
     (the same stretch, returned twice for readability at the call)."""
     sel = np.flatnonzero((x >= skip) & (x <= x[-1] - skip))
     return sel, sel
+
+
+def _travelling_wave(sz: dict, eps: float, alpha: float, v0: float):
+    """One chain (5.4) at (eps, alpha, v0): (speed [beads/tau] over the window, mean heavy-heavy peak force
+    there, support width [beads] of the heavy strain pulse (u_i - u_{i+2})/2 at the window's middle contact,
+    energy drift)."""
+    from scipy.integrate import cumulative_trapezoid
+
+    from granlammps.analysis.pulses import strain_width
+
+    lo, hi = sz["window_beads"]
+    mid = (lo + hi) // 4 * 2
+    contacts = heavy_contacts(lo, (hi - lo) // 2)
+    obs = (ParticleVelocity(Every(1), particles=(mid, mid + 2)), PeakContactForce(Every(1), contacts=contacts,
+                                                                                   neighbour=2), Energy(Every(100)))
+    scene = dimer_scene(eps, alpha, sz["n"], v0, sz["duration"], observers=obs, name=f"dimer-wave-eps{eps:g}")
+    res = run(scene, "chain")
+    x = np.asarray(contacts, float)
+    T, F = np.asarray(res["peak_contact_force_time"][0]), np.asarray(res["peak_contact_force"][0])
+    speed = float(1.0 / np.polyfit(x, T, 1)[0])
+    t = np.asarray(res["velocity_time"])
+    u = cumulative_trapezoid(np.asarray(res["velocity"][0]), t, axis=0, initial=0.0)
+    strain = np.maximum(u[:, 0] - u[:, 1], 0.0) / 2.0  # per bead spacing a (heavy beads are 2 apart)
+    width = strain_width(speed * t, strain)
+    return speed, float(F.mean()), width, energy_drift(res)
+
+
+@register("dimer-wave-width")
+def dimer_wave_width(ctx: Context) -> Report:
+    """Width of the leading wave against the quasi-continuum (5.18), at the eps of the sizes file, each at the
+    alpha of the Q = 0 curve (the curve (5.18) belongs to) and at the largest realisable alpha."""
+    from granlammps.theory.dimer_qc import q_zero_alpha, width_over_a
+
+    sz = sizes(FAMILY, ctx.mode, "dimer-wave-width")
+    values = {k: {} for k in ("width_over_a_sim", "width_over_a_theory", "alpha", "speed_beads_per_tau",
+                              "energy_rel_drift")}
+    for eps in map(float, sz["eps"]):
+        for tag, alpha in (("q0", float(q_zero_alpha(eps))), ("alpha_max", sz["alpha_max"])):
+            key = f"{eps:g}" if tag == "q0" else f"{eps:g}@alpha_max"
+            speed, _, width, drift = _travelling_wave(sz, eps, alpha, sz["v0"])
+            values["width_over_a_sim"][key] = width
+            values["width_over_a_theory"][key] = float(width_over_a(eps))
+            values["alpha"][key], values["speed_beads_per_tau"][key] = alpha, speed
+            values["energy_rel_drift"][key] = drift
+    e = np.linspace(0.01, 1.0, 200)
+    fig, axes = new_figure(1, 1, width=5.5, height=3.6)
+    axes[0].plot(e, width_over_a(e), label="(5.18) on Q = 0")
+    for key, w in values["width_over_a_sim"].items():
+        eps = float(key.split("@")[0])
+        axes[0].plot(eps, w, "o" if "@" not in key else "s", ms=5,
+                     label=f"chain, eps {eps:g}, alpha {values['alpha'][key]:.3g}")
+    axes[0].set_xlabel("eps")
+    axes[0].set_ylabel("w / a")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    notes = [UNITS_NOTE, "width: support of the cos^4 pulse from the second moment of the heavy strain "
+             "(u_i - u_{i+2})/2 at one contact over time, times the measured speed (granlammps.analysis.pulses."
+             "strain_width); a = one bead spacing", "alpha: on Q = 0 where (5.18) holds (at eps = 0.7 that is "
+             f"{q_zero_alpha(0.7):.2f}, above any material pair's alpha_max ~ 1.287, run as a model chain) and at "
+             f"alpha = {sz['alpha_max']}"]
+    return Report(values=values, figures={"dimer-wave-width": fig}, engine="chain+theory", notes=notes,
+                  thesis={"width_over_a_eps1": float(width_over_a(1.0))})
+
+
+@register("dimer-speed-force")
+def dimer_speed_force(ctx: Context) -> Report:
+    """Wave speed against heavy-heavy force amplitude at eps = 0.165 on the Q = 0 curve, simulated for several
+    impact velocities, against the quasi-continuum B(eps) relation (5.16, 5.17)."""
+    from granlammps.theory.dimer_qc import q_zero_alpha, speed_of_amplitude, time_scale
+
+    sz = sizes(FAMILY, ctx.mode, "dimer-speed-force")
+    eps = float(sz["eps"])
+    alpha = float(q_zero_alpha(eps))
+    rows = [_travelling_wave(sz, eps, alpha, float(v)) for v in sz["impact_velocities"]]
+    speed, force = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+    strain = force ** (2.0 / 3.0) / 2.0  # (2 a B)^{3/2} = F with a = 1 bead spacing
+    theory = speed_of_amplitude(eps, strain) * time_scale(eps, 1.0)  # beads per tau
+    slope = float(np.polyfit(np.log(force), np.log(speed), 1)[0])
+    values = {"eps": eps, "alpha": alpha, "impact_velocities": list(sz["impact_velocities"]),
+              "speed_beads_per_tau": speed.tolist(), "force_amplitude": force.tolist(),
+              "speed_theory_beads_per_tau": theory.tolist(), "speed_sim_over_theory": (speed / theory).tolist(),
+              "exponent": slope}
+    fig, axes = new_figure(1, 1, width=5.5, height=3.6)
+    axes[0].loglog(force, speed, "o", label="chain (5.4)")
+    f = np.geomspace(force.min(), force.max(), 50)
+    axes[0].loglog(f, speed_of_amplitude(eps, f ** (2 / 3) / 2) * time_scale(eps, 1.0), label="quasi-continuum")
+    axes[0].set_xlabel("heavy-heavy force amplitude [K1 R1^1.5]")
+    axes[0].set_ylabel("speed [beads / tau]")
+    axes[0].set_title(f"eps = {eps}, alpha = {alpha:.4f} (Q = 0)", fontsize=9)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    notes = [UNITS_NOTE, "strain from force: the heavy-heavy contact carries (2 a B)^{3/2} (a = one bead spacing, "
+             "granlammps.theory.dimer_qc.contact_force_amplitudes); speed of the theory in beads per tau: "
+             "V(B) in the time of (5.15) times its time scale", "alpha on the Q = 0 curve, where (5.16-5.17) hold"]
+    return Report(values=values, figures={"dimer-speed-force": fig}, engine="chain+theory", notes=notes,
+                  thesis={"exponent": 1 / 6})
