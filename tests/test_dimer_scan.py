@@ -203,5 +203,6 @@ def test_strain_width_of_a_sampled_cos4_ignores_a_trailing_wave():
     x = np.linspace(0, 60, 3001)
     pulse = np.where(np.abs(x - 20) < 4.65, np.cos(np.pi * (x - 20) / 9.3) ** 4, 0.0)
     tail = 0.2 * np.where(np.abs(x - 32) < 3, np.cos(np.pi * (x - 32) / 6) ** 2, 0.0)
-    assert strain_width(x, pulse) == pytest.approx(9.3, rel=1e-6)  # measured 4e-8
-    assert strain_width(x, pulse + tail) == pytest.approx(9.3, rel=1e-6)
+    # measured 1.8e-5 below 9.3: the samples under 1e-4 of the peak are left out
+    assert strain_width(x, pulse) == pytest.approx(9.3, rel=2e-4)
+    assert strain_width(x, pulse + tail) == strain_width(x, pulse)
