@@ -206,3 +206,14 @@ def test_strain_width_of_a_sampled_cos4_ignores_a_trailing_wave():
     # measured 1.8e-5 below 9.3: the samples under 1e-4 of the peak are left out
     assert strain_width(x, pulse) == pytest.approx(9.3, rel=2e-4)
     assert strain_width(x, pulse + tail) == strain_width(x, pulse)
+
+
+def test_sw6_lies_near_the_q_zero_curve(tmp_path):
+    # SW6 of the chain at alpha 0.4 and 1.0 lies at 1.21 and 1.19 x the eps of Q = 0 (measured), keeps its
+    # amplitude (|loss| 1.9e-5, 2.4e-5) and moves up with alpha as the curve does
+    from granlammps.reproduce import run_experiment
+
+    v = json.loads((run_experiment("dimer-qc-curves", "quick", tmp_path) / "result.json").read_text())["values"]
+    assert np.all(np.abs(v["sw6_loss"]) < 4e-4)
+    assert np.all((np.array(v["sw6_over_q_zero"]) > 1.05) & (np.array(v["sw6_over_q_zero"]) < 1.4))
+    assert v["sw6_eps"][1] > v["sw6_eps"][0]
