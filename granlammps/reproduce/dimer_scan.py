@@ -60,7 +60,8 @@ class Scanner:
         """(F (E, 2) peak forces at the two monitored contacts, T (E, 2) their times) for ``eps`` (E,)."""
         eps = np.asarray(eps, float)
         F, T = np.zeros((eps.size, 2)), np.zeros((eps.size, 2))
-        dts = [suggest_dt(self.scene(e, 1.0).contact_table()) for e in eps]
+        fraction = self.sz.get("dt_fraction", 0.01)
+        dts = [suggest_dt(self.scene(e, 1.0).contact_table(), fraction) for e in eps]
         for dt, idx in sorted(by_step(dts, self.sz["levels_per_octave"]).items(), reverse=True):
             res = self._group(eps[idx], dt)
             F[idx], T[idx] = res["peak_contact_force"][:, :2], res["peak_contact_force_time"][:, :2]
