@@ -217,3 +217,18 @@ def test_sw6_lies_near_the_q_zero_curve(tmp_path):
     assert np.all(np.abs(v["sw6_loss"]) < 4e-4)
     assert np.all((np.array(v["sw6_over_q_zero"]) > 1.05) & (np.array(v["sw6_over_q_zero"]) < 1.4))
     assert v["sw6_eps"][1] > v["sw6_eps"][0]
+
+
+def test_lammps_crystal_shows_the_solitary_wave_and_the_maximum_decay(tmp_path):
+    # the square packing with intruders in LAMMPS, intruder density set to the chain's SW6 and maximum-decay
+    # eps: the peak layer velocity is kept at SW6 and lost at the maximum decay, as in the 1D equivalent
+    # chain (measured at sample_every = 20: losses 0.0051 / 0.134 in LAMMPS, 0.0059 / 0.134 in the chain,
+    # velocity histories within 0.43 %)
+    from granlammps.reproduce import run_experiment
+
+    v = json.loads((run_experiment("dimer-lammps-confirm", "quick", tmp_path) / "result.json").read_text())["values"]
+    lam, ch = v["lammps_loss"], v["chain_loss"]
+    assert lam["max_decay"] > 10 * abs(lam["solitary_wave"]) and lam["max_decay"] > 0.1
+    for case in ("solitary_wave", "max_decay"):
+        assert abs(lam[case] - ch[case]) < 0.01
+        assert v["max_rel_diff_velocity"][case] < 0.03

@@ -46,6 +46,7 @@ ENTRIES: tuple[tuple[str, str, str], ...] = (
     ("dimer-wave-width", "Fig. 5.10", "w/a vs eps with simulation"),
     ("dimer-speed-force", "Fig. 5.11", "wave speed vs force amplitude, eps = 0.165"),
     ("dimer-asymptotic", "Figs. 5.12-5.14", "asymptotic fast dynamics; SW4-SW6 over alpha"),
+    ("dimer-lammps-confirm", "§5", "square packing with intruders in LAMMPS at a solitary-wave and a maximum-decay eps"),
     ("beam-chain-verify", "Fig. 6.4", "bar-element chain vs RK4 chain, sphere 21"),
     ("beam-linear-verify", "Figs. 6.5, 6.6", "linear beam vs independent references"),
     ("beam-convergence", "Figs. 6.7-6.9", "linear beam mesh and dt convergence at 25 Hz"),

@@ -19,9 +19,10 @@ import time
 import numpy as np
 
 from granlammps import run
+from granlammps.analysis.drift import energy_drift
 from granlammps.analysis.minima import local_minima, refine_minima
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
-from granlammps.observe import Every, ParticleVelocity, PeakContactForce
+from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
 from granlammps.physics.timestep import suggest_dt
 from granlammps.plots import new_figure
 from granlammps.reproduce import Context, Report, register
@@ -405,3 +406,65 @@ def dimer_qc_curves(ctx: Context) -> Report:
              f"{sz['refine_tol']}"]
     return Report(values=values, figures={"dimer-qc-curves": fig}, engine="chain+theory", notes=notes,
                   thesis={"statement": "Q = 0 tracks the SW6 curve of the map"})
+
+
+@register("dimer-lammps-confirm")
+def dimer_lammps_confirm(ctx: Context) -> Report:
+    """The crystal, not only the chain: the periodic square packing with intruders (all steel moduli, so
+    alpha = 0.6436) whose intruder density gives the eps of SW6 and of the maximum decay after it (found
+    by this module's scan), struck by a planar impact, in LAMMPS and as its 1D equivalent chain; the loss
+    1 - v(deep big layer)/v(shallow big layer) of the peak layer velocity in both."""
+    from granlammps.build.packings import square_intruder_2d
+    from granlammps.observe import LayerVelocity
+    from granlammps.physics.materials import STEEL, Material
+    from granlammps.scene.packing import Impact, PackingScene
+
+    sz = sizes(FAMILY, ctx.mode, "dimer-lammps-confirm")
+    scan = Scanner(ctx, sz, sz["alpha"])
+    eps = eps_grid(sz)
+    F, _ = scan.amplitudes(eps)
+    sw = solitary_waves(scan, eps, F)
+    cases = {"solitary_wave": float(sw["sw_eps"][0]), "max_decay": float(sw["max_decay_eps"][0])}
+    pk = square_intruder_2d(sz["big_layers"], R_b=sz["R_b_m"], mode="planar", nx=2)
+    layers = tuple(sz["layers"])
+    scale = (pk.radii[pk.kinds == 0][0] / pk.radii[pk.kinds == 1][0]) ** 3
+    values = {k: {} for k in ("eps", "chain_loss", "lammps_loss", "max_rel_diff_velocity", "energy_rel_drift")}
+    results = {}
+    for name, e in cases.items():
+        light = Material("intruder", STEEL.E, STEEL.nu, STEEL.rho * e * scale)  # m2/m1 = eps
+        obs = (LayerVelocity(Every(sz["sample_every"]), layers=layers), Energy(Every(sz["sample_every"])))
+        scene = PackingScene.timed(pk, Impact("planar", sz["impact_speed_m_per_s"]), sz["duration_s"],
+                                   observers=obs, materials=(STEEL, light), name=f"dimer-confirm-{name}")
+        lmp = ctx.cached(f"dimer-confirm-{name}-lammps", lambda s=scene: run(s, "lammps", comm=ctx.comm,
+                                                                             workdir=ctx.out / name),
+                         key=scene.fingerprint())
+        chain = run(scene, "chain")
+        v_l = np.asarray(lmp["layer_velocity"][0] @ pk.propagation)
+        v_c = np.asarray(chain["velocity"][0])
+        peak_l, peak_c = v_l.max(axis=0), v_c.max(axis=0)
+        values["eps"][name] = e
+        values["lammps_loss"][name] = float(1 - peak_l[1] / peak_l[0])
+        values["chain_loss"][name] = float(1 - peak_c[1] / peak_c[0])
+        values["max_rel_diff_velocity"][name] = float(np.max(np.abs(v_l - v_c)) / np.max(np.abs(v_c)))
+        values["energy_rel_drift"][name] = energy_drift(lmp)
+        results[f"{name}-lammps"], results[f"{name}-chain"] = lmp, chain
+    fig, axes = new_figure(2, 1, width=4.5, height=3.2)
+    for ax, name in zip(axes, cases):
+        t = np.asarray(results[f"{name}-lammps"]["time"]) * 1e3
+        v_l = np.asarray(results[f"{name}-lammps"]["layer_velocity"][0] @ pk.propagation)
+        v_c = np.asarray(results[f"{name}-chain"]["velocity"][0])
+        for j, layer in enumerate(layers):
+            ax.plot(t, v_l[:, j], lw=1.0, label=f"LAMMPS layer {layer}")
+            ax.plot(t, v_c[:, j], "--", lw=0.8, label=f"chain bead {layer}")
+        ax.set_title(f"{name.replace('_', ' ')}: eps = {cases[name]:.4f}", fontsize=9)
+        ax.set_xlabel("t [ms]")
+        ax.set_ylabel("layer velocity [m/s]")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    notes = ["packing: square with intruders, periodic over 2 cells, planar normal impact on the top big layer; "
+             f"{sz['big_layers']} big layers, steel moduli for both kinds (alpha = 0.6436), intruder density set "
+             "to give m2/m1 = eps", "eps: SW6 and the maximum-decay case after it from the chain scan at the sizes "
+             "of this id", "loss: 1 - peak velocity of the deep big layer / of the shallow one, both engines "
+             "on the same scene and dt (the chain engine runs its 1D equivalent)"]
+    return Report(values=values, results=results, figures={"dimer-lammps-confirm": fig}, engine="lammps+chain",
+                  notes=notes)
