@@ -279,7 +279,7 @@ def validate_all(observers, span: Span) -> tuple[Observer, ...]:
     for o in obs:
         o.validate(span)
     peaks = {o.trigger for o in obs if not o.history}
-    require(len(peaks) <= 1, "observe.peak_force / peak_ke / peak_contact_force", "the same every = k",
+    require(len(peaks) <= 1, "observe.peak_force / observe.peak_ke / observe.peak_contact_force", "the same every = k",
             sorted(map(repr, peaks)))
     return obs
 
