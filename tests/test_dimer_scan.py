@@ -42,6 +42,11 @@ def test_dt_ladder_never_runs_a_member_above_its_own_step():
     for dt, idx in groups.items():
         assert np.all(dt <= dts[idx]) and np.all(dt > dts[idx] * 2 ** -0.25 * (1 - 1e-12))
     assert max(groups) == dts.max()
+    # anchored: a member's step is the same alone and in company
+    alone = by_step(dts[5:6], 4, anchor=1.0)
+    together = by_step(dts, 4, anchor=1.0)
+    dt5 = next(dt for dt, idx in together.items() if 5 in idx)
+    assert list(alone) == [dt5] and dt5 <= dts[5]
 
 
 def test_dimer_scene_is_5_4():

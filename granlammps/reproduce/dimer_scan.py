@@ -63,7 +63,8 @@ class Scanner:
         F, T = np.zeros((eps.size, 2)), np.zeros((eps.size, 2))
         fraction = self.sz.get("dt_fraction", 0.01)
         dts = [suggest_dt(self.scene(e, 1.0).contact_table(), fraction) for e in eps]
-        for dt, idx in sorted(by_step(dts, self.sz["levels_per_octave"]).items(), reverse=True):
+        # a ladder anchored at 1 (tau): a member's step depends on its own dt only, not on the other members
+        for dt, idx in sorted(by_step(dts, self.sz["levels_per_octave"], anchor=1.0).items(), reverse=True):
             res = self._group(eps[idx], dt)
             F[idx], T[idx] = res["peak_contact_force"][:, :2], res["peak_contact_force_time"][:, :2]
         return F, T

@@ -68,16 +68,17 @@ class Batch:
         return hashlib.sha1("|".join(s.fingerprint() for s in self.scenes).encode()).hexdigest()
 
 
-def by_step(dts, levels_per_octave: int = 4) -> dict[float, np.ndarray]:
+def by_step(dts, levels_per_octave: int = 4, anchor: float | None = None) -> dict[float, np.ndarray]:
     """Group members by time step: {dt [s]: member indices}, each member given the largest step of a
-    geometric ladder (``levels_per_octave`` steps per factor 2, anchored at the largest dt) that is not
-    above its own ``dts[i]`` [s].  So no member runs above its own step, and none below 2^(-1/levels)
-    of it."""
+    geometric ladder (``levels_per_octave`` steps per factor 2 from ``anchor``, default the largest dt)
+    that is not above its own ``dts[i]`` [s].  So no member runs above its own step, and none below
+    2^(-1/levels) of it; with a fixed ``anchor`` a member's step does not depend on the others."""
     dts = np.asarray(dts, float)
     require(np.all(dts > 0), "batch.dt_s", "> 0 s", dts.min() if dts.size else None)
     require(int(levels_per_octave) == levels_per_octave and levels_per_octave >= 1, "batch.levels_per_octave",
             "an integer >= 1", levels_per_octave)
-    top = dts.max()
+    top = dts.max() if anchor is None else float(anchor)
+    require(top >= dts.max(), "batch.anchor", f">= the largest dt ({dts.max():.4g})", top)
     level = np.floor(np.log2(top / dts) * levels_per_octave + 1e-12).astype(int)
     level = np.where(top * 2.0 ** (-level / levels_per_octave) > dts, level + 1, level)
     out = {}
