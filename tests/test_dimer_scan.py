@@ -86,13 +86,13 @@ def test_quick_eps_scan_finds_solitary_waves_that_keep_their_amplitude(eps_scan)
     sw, loss = np.array(v["sw_eps"]), np.array(v["sw_loss"])
     assert len(sw) == 3 and np.all(np.diff(sw) > 0)  # SW6, SW7, SW8 in [0.12, 0.9]
     # at a solitary wave the leading pulse crosses 200 beads without losing amplitude: measured
-    # |loss| <= 4.0e-5 (the peak sampled at step ends is itself accurate to ~1e-4)
+    # |loss| <= 1.9e-5 (the peak sampled at step ends is itself accurate to ~1e-4)
     assert np.max(np.abs(loss)) < 4e-4
-    # between two solitary waves the far amplitude drops: measured 2.75e-5 and 3.33e-5 against ~7e-5 at SW6
+    # between two solitary waves the far amplitude drops (measured ~2.8e-5 and ~3.3e-5 against ~7e-5 at SW6)
     md = np.array(v["max_decay_amplitude_500"])
     assert len(v["max_decay_eps"]) == 2 and np.all((sw[:-1] < v["max_decay_eps"]) & (v["max_decay_eps"] < sw[1:]))
     assert np.all(md < 0.6 * 7.1e-5)
-    # the single-peak solitary wave SW6 (thesis: eps ~ 0.165): measured 0.16487 at this grid and tolerance
+    # the single-peak solitary wave SW6 (thesis: eps ~ 0.165): measured 0.16483 at this grid and tolerance
     assert abs(sw[0] - 0.165) < 0.005
     assert set(v["sw_labels"]) == {"SW6", "SW7", "SW8"}
 
@@ -132,13 +132,13 @@ def test_long_chain_decays_exponentially_at_one_rate(tmp_path):
 
 def test_single_peak_solitary_wave_shares_its_energy_as_the_virial_theorem_says(tmp_path):
     # a pulse travelling without change in a Hertz chain obeys 2<T> = (5/2)<V> (d<G>/dt = 0), so its KE share
-    # averages 5/9 (measured 0.5555506, 5e-6 from 5/9; the pulse holds 98.9 % of the energy)
+    # averages 5/9 (measured 0.5555582, 2.6e-6 from 5/9; the pulse holds 98.9 % of the energy)
     from granlammps.reproduce import run_experiment
 
     folder = run_experiment("dimer-spsw-energy", "quick", tmp_path)
     v = json.loads((folder / "result.json").read_text())["values"]
     assert abs(v["ke_mean_fraction"] - 5 / 9) < 5e-5
-    assert abs(v["loss"]) < 4e-4 and 0.16 < v["eps"] < 0.17  # SW6: the wave keeps its amplitude (measured 1.7e-5)
+    assert abs(v["loss"]) < 4e-4 and 0.16 < v["eps"] < 0.17  # SW6: the wave keeps its amplitude (measured 4.6e-5)
     assert v["pulse_energy_over_total"] > 0.95
 
 
@@ -227,8 +227,8 @@ def test_sw6_lies_near_the_q_zero_curve(tmp_path):
 def test_lammps_crystal_shows_the_solitary_wave_and_the_maximum_decay(tmp_path):
     # the square packing with intruders in LAMMPS, intruder density set to the chain's SW6 and maximum-decay
     # eps: the peak layer velocity is kept at SW6 and lost at the maximum decay, as in the 1D equivalent
-    # chain (measured at sample_every = 20: losses 0.0051 / 0.134 in LAMMPS, 0.0059 / 0.134 in the chain,
-    # velocity histories within 0.43 %)
+    # chain (measured: losses 5.9e-4 / 0.147 in LAMMPS, 7.4e-4 / 0.147 in the chain, velocity histories
+    # within 0.44 %)
     from granlammps.reproduce import run_experiment
 
     v = json.loads((run_experiment("dimer-lammps-confirm", "quick", tmp_path) / "result.json").read_text())["values"]
