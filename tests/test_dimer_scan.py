@@ -145,7 +145,7 @@ def test_single_peak_solitary_wave_shares_its_energy_as_the_virial_theorem_says(
 def test_asymptotic_solitary_wave_is_one_of_the_full_chain(tmp_path):
     # the small-eps asymptotics predicts SW5 at eps = 0.05155 (alpha = 0.6436); the full chain (5.4) at that
     # eps carries its wave 40 beads with a heavy peak-velocity change of 6.3e-4 (measured), 70x less than
-    # at eps = 0.085 between two solitary waves (4.6e-2); SW6 comes out 7 % low (measured 0.928 of the chain's)
+    # at eps = 0.085 between two solitary waves (4.6e-2); SW6 comes out 7 % low (measured 0.930 of the chain's)
     from granlammps.observe import ParticleVelocity
     from granlammps.reproduce import run_experiment
 
@@ -214,8 +214,8 @@ def test_strain_width_of_a_sampled_cos4_ignores_a_trailing_wave():
 
 
 def test_sw6_lies_near_the_q_zero_curve(tmp_path):
-    # SW6 of the chain at alpha 0.4 and 1.0 lies at 1.21 and 1.19 x the eps of Q = 0 (measured), keeps its
-    # amplitude (|loss| 1.9e-5, 2.4e-5) and moves up with alpha as the curve does
+    # SW6 of the chain at alpha 0.4 and 1.0 lies at 1.21 and 1.18 x the eps of Q = 0 (measured), keeps its
+    # amplitude (|loss| 5.5e-6, 1.4e-5) and moves up with alpha as the curve does
     from granlammps.reproduce import run_experiment
 
     v = json.loads((run_experiment("dimer-qc-curves", "quick", tmp_path) / "result.json").read_text())["values"]
