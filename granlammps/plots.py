@@ -103,3 +103,13 @@ def series(xs: dict, ys: dict, ax=None, xlabel="", ylabel="", style="o-", logy=F
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=7)
     return ax
+
+
+def finish(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True, fontsize: int = 8):
+    """Label an axes (units in the labels), title it in a small font and add its legend."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=fontsize + 1)
+    if legend:
+        ax.legend(fontsize=fontsize)

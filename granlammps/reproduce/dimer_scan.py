@@ -24,7 +24,7 @@ from granlammps.analysis.minima import local_minima, refine_minima
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
 from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
 from granlammps.physics.timestep import suggest_dt
-from granlammps.plots import new_figure
+from granlammps.plots import finish, new_figure
 from granlammps.reproduce import Context, Report, register
 from granlammps.results import Result
 from granlammps.scene.batch import Batch, by_step
@@ -204,10 +204,8 @@ def dimer_spsw_energy(ctx: Context) -> Report:
     axes[0].plot(t[sel], pe[sel] / tot[sel], label="PE / (KE + PE)")
     for frac in (5 / 9, 4 / 9):
         axes[0].axhline(frac, color="0.6", lw=0.6, ls="--")
-    axes[0].set_xlabel("tau")
-    axes[0].set_ylabel("share of the pulse's energy")
-    axes[0].set_title(f"single-peak solitary wave, eps = {eps:.5f}, alpha = {sz['alpha']}", fontsize=9)
-    axes[0].legend(fontsize=8)
+    finish(axes[0], "tau", "share of the pulse's energy", f"single-peak solitary wave, eps = {eps:.5f}, "
+           f"alpha = {sz['alpha']}")
     fig.tight_layout()
     notes = [FORCE_NOTE, "pulse: the beads around the most compressed nearest-neighbour contact whose contacts "
              "all carry an overlap above 1e-6 of the largest (granlammps.analysis.energetics.pulse_energies); "

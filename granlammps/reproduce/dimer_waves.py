@@ -16,7 +16,7 @@ from granlammps import run
 from granlammps.analysis.drift import energy_drift
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
 from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
-from granlammps.plots import new_figure
+from granlammps.plots import finish, new_figure
 from granlammps.reproduce import Context, Report, register
 from granlammps.scene.dimer import dimer_scene, heavy_contacts
 from granlammps.scene.files import sizes
@@ -196,10 +196,8 @@ def dimer_speed_force(ctx: Context) -> Report:
     axes[0].loglog(force, speed, "o", label="chain (5.4)")
     f = np.geomspace(force.min(), force.max(), 50)
     axes[0].loglog(f, speed_of_amplitude(eps, f ** (2 / 3) / 2) * time_scale(eps, 1.0), label="quasi-continuum")
-    axes[0].set_xlabel("heavy-heavy force amplitude [K1 R1^1.5]")
-    axes[0].set_ylabel("speed [beads / tau]")
-    axes[0].set_title(f"eps = {eps}, alpha = {alpha:.4f} (Q = 0)", fontsize=9)
-    axes[0].legend(fontsize=8)
+    finish(axes[0], "heavy-heavy force amplitude [K1 R1^1.5]", "speed [beads / tau]",
+           f"eps = {eps}, alpha = {alpha:.4f} (Q = 0)")
     fig.tight_layout()
     notes = [UNITS_NOTE, "strain from force: the heavy-heavy contact carries (2 a B)^{3/2} (a = one bead spacing, "
              "granlammps.theory.dimer_qc.contact_force_amplitudes); speed of the theory in beads per tau: "
