@@ -183,9 +183,11 @@ def decay_figure(st: Study, v: dict, prof: dict):
     for i, e in enumerate(st.eps):
         z, m, se, rd = prof[e]
         col = f"C{i}"
-        a.errorbar(z, m, yerr=se, fmt="o", ms=3, mfc="none", color=col, label=f"eps = {e:g}")
+        shown = m >= 0.01 * np.max(m)  # sites the wave reached (the rule of the fits: 1 % of the largest)
+        a.errorbar(z[shown], m[shown], yerr=se[shown], fmt="o", ms=3, mfc="none", color=col, label=f"eps = {e:g}")
         if rd is not None:
-            b.errorbar(z, rd.mean, yerr=rd.stderr, fmt="o", ms=3, mfc="none", color=col, label=f"eps = {e:g}")
+            b.errorbar(z[shown], rd.mean[shown], yerr=rd.stderr[shown], fmt="o", ms=3, mfc="none", color=col,
+                       label=f"eps = {e:g}")
             zw = z[rd.window]
             f = rd.fit
             one = zw[zw <= f.x_break]
