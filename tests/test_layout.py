@@ -59,3 +59,13 @@ def test_no_reproduction_imports_another():
             if mod.startswith("granlammps.reproduce") and mod not in shared:
                 bad.append((f.name, mod))
     assert not bad, f"reproduction modules importing each other: {bad}"
+
+
+def test_every_subpackage_is_installed():
+    # a non-editable install (CI, the README's quick start) ships only the packages pyproject.toml lists
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(root).parts) for p in (root / "granlammps").rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
