@@ -177,7 +177,7 @@ def dimer_spsw_energy(ctx: Context) -> Report:
     with snapshots; the primary pulse's KE and PE shares over the time its front crosses the window."""
     from granlammps.analysis.drift import energy_drift
     from granlammps.analysis.energetics import pulse_energies
-    from granlammps.observe import Energy, Snapshot
+    from granlammps.observe import Snapshot
 
     sz = sizes(FAMILY, ctx.mode, "dimer-spsw-energy")
     scan = Scanner(ctx, sz, sz["alpha"])

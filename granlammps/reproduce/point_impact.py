@@ -54,7 +54,7 @@ NOTES = [
 ]
 
 
-def ensemble_result(ctx: Context, sz: dict, eps: float) -> tuple[object, Result]:
+def ensemble_result(ctx: Context, eps: float) -> tuple[object, Result]:
     """(ensemble, Result) of ``eps``; members stored in ``<out>/cache`` and reused by every sq2d id."""
     ens = point_impact_ensemble(ctx.mode, eps, sq2d_observers(ctx.mode), seed=ctx.seed,
                                 realizations=ctx.realizations_of(eps))
@@ -121,7 +121,7 @@ def study(ctx: Context) -> Study:
     require(0.0 in eps, "sq2d.toml eps", "a list containing 0 (the ordered reference)", eps)
     F, T, t_b, ok, drift, results, quad = {}, {}, {}, {}, {}, {}, None
     for e in eps:
-        ens, res = ensemble_result(ctx, sz, e)
+        ens, res = ensemble_result(ctx, e)
         pk = ens.scene.packing
         if quad is None:
             quad, ring = quadrants(pk.positions, pk.kinds, 0), boundary_ring(pk.positions, pk.kinds, 0)

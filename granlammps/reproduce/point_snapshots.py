@@ -38,13 +38,6 @@ IMPACT_NOTE = ("impact: the four big spheres around the central intruder start a
                "diagonals, pointing away from the centre (our reading of the lost figure)")
 
 
-def map_eps(mode: str) -> list[float]:
-    """eps of the force-map runs: those of sq2d-snapshots and of sq2d-silent."""
-    a = sizes(FAMILY, mode, "sq2d-snapshots")["eps"]
-    b = sizes(FAMILY, mode, "sq2d-silent")["eps"]
-    return sorted(set(map(float, a)) | set(map(float, b)))
-
-
 def _run(ctx: Context, eps: float, realizations):
     """(ensemble, Result) of ``eps`` with the sq2d observers; members in ``<out>/cache``, run folders in
     :func:`map_folder`."""
