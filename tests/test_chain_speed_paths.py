@@ -41,17 +41,17 @@ def _all(every: int = 7, peak: int = 3, n: int = 40) -> tuple:
             PeakForce(Every(peak)), PeakKE(Every(peak)))
 
 
-def _both(system, steps, observers, integrator="rk4"):
+def _both(system, steps, observers, integrator="rk4", hermite=True):
     obs = validate_all(observers, span_of(system, DT, steps))
-    ref = integrate(system, DT, steps, obs, integrator=integrator, kernel="numpy")
-    fast = integrate(system, DT, steps, obs, integrator=integrator, kernel="numba")
+    ref = integrate(system, DT, steps, obs, integrator=integrator, kernel="numpy", hermite=hermite)
+    fast = integrate(system, DT, steps, obs, integrator=integrator, kernel="numba", hermite=hermite)
     assert set(ref) == set(fast)
     for key in ref:
         assert ref[key].dtype == fast[key].dtype and np.array_equal(ref[key], fast[key]), key
     return fast
 
 
-@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
+@pytest.mark.parametrize("integrator", ["rk4", "rkn4", "bm6", "verlet"])
 @pytest.mark.parametrize("nonlocal_", [False, True])
 @pytest.mark.parametrize("precompressed", [False, True])
 def test_compiled_and_numpy_paths_agree_bit_for_bit(integrator, nonlocal_, precompressed):
@@ -99,10 +99,13 @@ def test_recording_does_not_perturb_the_trajectory():
 def test_peak_only_runs_the_kernel_in_one_piece_and_agrees():
     # nothing but peaks: one compiled call keeps the running peaks at every 4th step
     system = _batch(True, False)
-    out = _both(system, 999, (PeakForce(Every(4)), PeakKE(Every(4))))
+    out = _both(system, 999, (PeakForce(Every(4)), PeakKE(Every(4))), hermite=False)
     assert set(out) == {"peak_force", "peak_force_time", "peak_ke"}
     t = np.round(out["peak_force_time"] / DT)
-    assert np.all(t % 4 == 0)  # peak times lie on the sampling grid
+    assert np.all(t % 4 == 0)  # the largest samples: peak times lie on the sampling grid
+    between = _both(system, 999, (PeakForce(Every(4)), PeakKE(Every(4))))  # read between samples
+    assert np.all(between["peak_force"] >= out["peak_force"]) and np.all(between["peak_ke"] >= out["peak_ke"])
+    assert np.any(np.round(between["peak_force_time"] / DT) % 4 != 0)
 
 
 def test_compiled_forces_equal_numpy_forces():
@@ -148,7 +151,7 @@ def test_peak_contact_force_is_the_largest_sampled_contact_force_bit_for_bit(int
     system = ChainSystem(masses=base.masses, k=base.k, delta0=base.delta0, v0=base.v0, k2=base.k2, delta0_2=0.0)
     contacts = (2, 17, 37)
     obs = (PeakContactForce(Every(3), contacts=contacts, neighbour=neighbour), Snapshot(Every(3)))
-    out = _both(system, 900, obs, integrator)
+    out = _both(system, 900, obs, integrator, hermite=False)
     u, c = out["u_history"], np.array(contacts)
     d0 = system.delta0[:, c] if neighbour == 1 else system.delta0_2[:, c]
     k = system.k[:, c] if neighbour == 1 else system.k2[:, c]

@@ -13,13 +13,15 @@ from granlammps.errors import require
 from granlammps.observe.observers import check_supported, units, validate_all
 from granlammps.results import Result, provenance
 
-INTEGRATORS = {"rk4": "classical RK4", "verlet": "velocity Verlet"}
+INTEGRATORS = {"rk4": "classical RK4", "rkn4": "Runge-Kutta-Nystrom 4 (3 stages)",
+               "bm6": "Blanes-Moan SRKN6b (symplectic, order 4)", "verlet": "velocity Verlet"}
 
 
 def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: str = "rk4", kernel: str = "auto",
-              progress=None, **extra) -> Result:
+              progress=None, refine: bool = False, hermite: bool = True, **extra) -> Result:
     """Integrate realizations ``start`` .. ``start+count-1`` of ``scene`` as one batch; ``extra`` goes
-    into the provenance."""
+    into the provenance.  ``refine``: contact-event refinement; ``hermite``: peaks between samples
+    (:mod:`granlammps.engines.chain.solver`)."""
     from granlammps.engines.chain.solver import SUPPORTED, integrate
 
     require(integrator in INTEGRATORS, "integrator", f"one of {sorted(INTEGRATORS)}", integrator)
@@ -28,9 +30,12 @@ def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: st
     observers = validate_all(observers_of(scene), span)
     check_supported(observers, "chain", SUPPORTED)
     t0 = time.perf_counter()
+    stats: dict = {}
     arrays = integrate(system, scene.dt, scene.steps, observers, integrator=integrator, kernel=kernel,
-                       progress=progress)
+                       progress=progress, refine=refine, hermite=hermite, stats=stats)
     wall = time.perf_counter() - t0
+    events = {"event_refinement": stats} if refine else {}
     prov = provenance("chain", scene.dt, scene.steps, wall, seed=scene.seed, integrator=INTEGRATORS[integrator],
-                      batch=system.shape[0], beads=system.shape[1], **extra)
+                      batch=system.shape[0], beads=system.shape[1], peaks="hermite" if hermite else "samples",
+                      **events, **extra)
     return Result(engine="chain", scene=scene.name, arrays=arrays, provenance=prov, units=units(observers))

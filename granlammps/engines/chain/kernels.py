@@ -11,6 +11,10 @@ call and a pass through memory; for a 1000-bead chain the per-call overhead
 (~1 us) costs as much as the arithmetic.  Here a step is four fused passes
 over one chain that stays in L1/L2 cache, and the contact loop vectorises.
 
+Schemes: :mod:`~granlammps.engines.chain.schemes` (one step each); contact-event
+refinement: :mod:`~granlammps.engines.chain.events`; peaks between samples:
+:mod:`~granlammps.engines.chain.hermite`.
+
 Recording inside the loop: at the start of each step (and, on the last
 segment, after the final step) the kernel updates the running peaks (peak
 force, peak kinetic energy, every ``peak_every`` steps) and writes the
@@ -26,45 +30,10 @@ import math
 
 import numpy as np
 
-try:  # numba is a dependency; the guard keeps the NumPy reference usable without it
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):
-        def wrap(f):
-            return f
-
-        return wrap(args[0]) if args and callable(args[0]) else wrap
-
-
-@njit(cache=True, nogil=True)
-def _accel(us, k, d0, has2, k2, d02, load, inv_m, f, f2, acc):
-    """acc = a(us) for one chain; contact forces left in f (and f2).  Mirrors ``reference.Forces.__call__``."""
-    n = us.shape[0]
-    for c in range(n - 1):
-        d = us[c] - us[c + 1] + d0[c]
-        d = d if d > 0.0 else 0.0
-        f[c] = math.sqrt(d) * d * k[c]
-    acc[0] = -f[0]
-    for i in range(1, n - 1):
-        acc[i] = f[i - 1] - f[i]
-    acc[n - 1] = f[n - 2]
-    if has2:
-        for c in range(n - 2):
-            d = us[c] - us[c + 2] + d02[c]
-            d = d if d > 0.0 else 0.0
-            f2[c] = math.sqrt(d) * d * k2[c]
-        for c in range(n - 2):
-            acc[c + 2] += f2[c]
-        for c in range(n - 2):
-            acc[c] -= f2[c]
-    acc[0] += load
-    acc[n - 1] -= load
-    for i in range(n):
-        acc[i] *= inv_m[i]
+from granlammps.engines.chain import hermite
+from granlammps.engines.chain.events import refined_step
+from granlammps.engines.chain.kernels_base import AVAILABLE, accel, njit  # noqa: F401  (AVAILABLE: public)
+from granlammps.engines.chain.schemes import step as scheme_step
 
 
 @njit(cache=True, nogil=True)
@@ -127,14 +96,21 @@ def _snapshot(step, ptr, steps, ub, vb, u_out_b, v_out_b):
 
 
 @njit(cache=True, nogil=True)
-def _record(step, b, ptr, ub, vb, f, has2, f2, m, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
-            do_pc, pc_idx, pc_second, peak_c, peak_ct, tot,
-            vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
-    """Everything recorded at ``step`` of chain ``b`` inside the loop (f, f2: forces at the step's state)."""
+def _record(step, b, ptr, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t, hist):
+    """Everything recorded at ``step`` of chain ``b`` inside the loop (f, f2, ab: forces and accelerations
+    at the step's state).  pk: the peak arguments (see :func:`run_steps`); hist: the histories'."""
+    (peak_every, use_hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
+     ring, rstep, count, rtot, rpc) = pk
+    vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out = hist
+    has2 = P[2]
     if (do_force or do_ke or do_pc) and step % peak_every == 0:
         if do_pc:
             _contact_peaks(step, dt, f, f2, pc_idx, pc_second, peak_c[b], peak_ct[b])
         _peaks(step, dt, f, has2, f2, vb, m, do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
+        if use_hermite:
+            hermite.sample(step, dt, ub, vb, ab, P, m, ring[b], rstep[b], count[b], rtot[b], tot, do_force,
+                           peak_f[b], peak_t[b], do_ke, peak_ke[b], ke_t, do_pc, pc_idx, pc_second, rpc[b],
+                           f2 if pc_second else f, peak_c[b], peak_ct[b])
     _copy(step, ptr, 0, vel_steps, vel_idx, vb, vel_out[b])
     _copy(step, ptr, 1, cf_steps, cf_idx, f, cf_out[b])
     _snapshot(step, ptr, snap_steps, ub, vb, u_out[b], v_out[b])
@@ -161,93 +137,47 @@ def _records_at(step, ptr, peak_every, do_peaks, vel_steps, cf_steps, snap_steps
 
 
 @njit(cache=True, nogil=True)
-def rk4_steps(u, v, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last, peak_every,
-              do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
-              vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
-    """Advance every chain of the batch (rows of u, v) by ``n_steps`` RK4 steps, in place, recording
-    at steps ``first_step ... first_step + n_steps - 1`` (and at the step after the last one if ``last``)."""
-    B, n = u.shape
-    h, h2, h6 = dt, 0.5 * dt, dt / 6.0
-    # Work arrays: us, vs the current stage's state; sv = v2 + v3 and sa = a2 + a3
-    # accumulated as NumPy's  v + 2.0 * (v2 + v3) + v4  evaluates them (same rounding).
-    a1 = np.empty(n)
-    a = np.empty(n)
-    us = np.empty(n)
-    vs = np.empty(n)
-    sv = np.empty(n)
-    sa = np.empty(n)
-    f = np.empty(max(n - 1, 1))
-    f2 = np.empty(max(n - 2, 1))
-    tot = np.empty(n)
-    stop = n_steps + 1 if last else n_steps
-    for b in range(B):
-        ub, vb = u[b], v[b]
-        kb, d0b, k2b, d02b, imb, mb = k[b], d0[b], k2[b], d02[b], inv_m[b], m[b]
-        lb = load[b]
-        ptr = _start(first_step, vel_steps, cf_steps, snap_steps)
-        for j in range(stop):
-            step = first_step + j
-            _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, a1)
-            _record(step, b, ptr, ub, vb, f, has2, f2, mb, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
-                    do_pc, pc_idx, pc_second, peak_c, peak_ct, tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
-                    cf_out, snap_steps, u_out, v_out)
-            if j == n_steps:
-                break
-            for i in range(n):  # stage 2 state: u2, v2
-                us[i] = ub[i] + h2 * vb[i]
-                vs[i] = vb[i] + h2 * a1[i]
-                sv[i] = vs[i]
-            _accel(us, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, a)
-            for i in range(n):  # stage 3 state: u3 = u + h2 v2, v3 = v + h2 a2
-                us[i] = ub[i] + h2 * vs[i]
-                vs[i] = vb[i] + h2 * a[i]
-                sv[i] += vs[i]
-                sa[i] = a[i]
-            _accel(us, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, a)
-            for i in range(n):  # stage 4 state: u4 = u + h v3, v4 = v + h a3
-                us[i] = ub[i] + h * vs[i]
-                vs[i] = vb[i] + h * a[i]
-                sa[i] += a[i]
-            _accel(us, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, a)
-            for i in range(n):
-                ub[i] += h6 * (vb[i] + 2.0 * sv[i] + vs[i])
-                vb[i] += h6 * (a1[i] + 2.0 * sa[i] + a[i])
+def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last,
+              pk, hist, stats):
+    """Advance every chain of the batch (rows of u, v) by ``n_steps`` steps of scheme id ``scheme``
+    (:mod:`~granlammps.engines.chain.schemes`), in place, recording at steps ``first_step ... first_step +
+    n_steps - 1`` (and at the step after the last one if ``last``).
 
-
-@njit(cache=True, nogil=True)
-def verlet_steps(u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last, peak_every,
-                 do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
-                 vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out):
-    """``n_steps`` velocity-Verlet steps in place (mirrors ``reference.verlet_numpy``); a holds a(u) in and out.
-    Records as :func:`rk4_steps`."""
+    a: (B, N) accelerations; for the first-same-as-last schemes a(u) in and out (others: work).
+    ev: (refine, cap, M, g, tol) of the contact-event refinement (:mod:`~granlammps.engines.chain.events`);
+    stats: (B, 3) its counters.  pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc,
+    pc_idx, pc_second, peak_c, peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
+    state, :mod:`~granlammps.engines.chain.hermite`); hist: (vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
+    cf_out, snap_steps, u_out, v_out)."""
+    refine, cap, M, g, tol = ev
     B, n = u.shape
-    h2 = 0.5 * dt
+    w = np.empty((5, n))
+    save = np.empty((3, n))
+    th = np.empty(cap)
+    kind = np.empty(cap, np.int64)
     f = np.zeros(max(n - 1, 1))
     f2 = np.zeros(max(n - 2, 1))
     tot = np.empty(n)
-    scratch = np.empty(n)
+    ke_t = np.empty(n)
     stop = n_steps + 1 if last else n_steps
-    do_peaks = do_force or do_ke or do_pc
+    do_peaks = pk[2] or pk[5] or pk[7]
     for b in range(B):
-        ub, vb, ab = u[b], v[b], a[b]
-        kb, d0b, k2b, d02b, imb, mb = k[b], d0[b], k2[b], d02[b], inv_m[b], m[b]
-        lb = load[b]
-        ptr = _start(first_step, vel_steps, cf_steps, snap_steps)
-        if _records_at(first_step, ptr, peak_every, do_peaks, vel_steps, cf_steps, snap_steps):
-            _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, scratch)  # forces at the first step's state
+        ub, vb, ab, mb = u[b], v[b], a[b], m[b]
+        P = (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b])
+        ptr = _start(first_step, hist[0], hist[3], hist[6])
+        if fsal and _records_at(first_step, ptr, pk[0], do_peaks, hist[0], hist[3], hist[6]):
+            accel(ub, P, f, f2, w[0])  # forces at the first step's state (a is given)
         for j in range(stop):
-            step = first_step + j  # f, f2 hold the forces at u_step
-            _record(step, b, ptr, ub, vb, f, has2, f2, mb, dt, peak_every, do_force, peak_f, peak_t, do_ke, peak_ke,
-                    do_pc, pc_idx, pc_second, peak_c, peak_ct, tot, vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
-                    cf_out, snap_steps, u_out, v_out)
+            step = first_step + j
+            if not fsal:
+                accel(ub, P, f, f2, ab)
+            _record(step, b, ptr, ub, vb, ab, f, P, f2, mb, dt, pk, tot, ke_t, hist)
             if j == n_steps:
                 break
-            for i in range(n):
-                vb[i] += h2 * ab[i]
-                ub[i] += dt * vb[i]
-            _accel(ub, kb, d0b, has2, k2b, d02b, lb, imb, f, f2, ab)
-            for i in range(n):
-                vb[i] += h2 * ab[i]
+            if refine:
+                refined_step(scheme, fsal, ub, vb, ab, dt, P, f, f2, w, save, th, kind, cap, M, g, tol, stats[b])
+            else:
+                scheme_step(scheme, ub, vb, ab, dt, P, f, f2, w)
 
 
 @njit(cache=True, nogil=True)
@@ -266,4 +196,4 @@ def forces_batch(u, k, d0, has2, k2, d02, load, inv_m, d, f, d2, f2, acc):
                 x = ub[c] - ub[c + 2] + d02[b, c]
                 x = x if x > 0.0 else 0.0
                 d2[b, c] = x
-        _accel(ub, k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], fb, f2[b], acc[b])
+        accel(ub, (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b]), fb, f2[b], acc[b])

@@ -53,8 +53,8 @@ def span_of(system: ChainSystem, dt: float, steps: int) -> Span:
 class Recorder:
     """Arrays of the requested observers of one run, filled at their recording steps."""
 
-    def __init__(self, system: ChainSystem, dt: float, steps: int, observers: tuple):
-        self.s, self.dt = system, dt
+    def __init__(self, system: ChainSystem, dt: float, steps: int, observers: tuple, hermite: bool = True):
+        self.s, self.dt, self.hermite = system, dt, hermite
         span = span_of(system, dt, steps)
         B, N = system.shape
         self.sched = {o.kind: o.steps(span) for o in observers if o.history}
@@ -99,6 +99,19 @@ class Recorder:
             self.out["peak_contact_force_time"] = np.zeros((B, len(self.pc)))
         self.do_pc = self.pc is not None
         self.out.update(time_axes(observers, span))
+        self._hermite_state()
+
+    def _hermite_state(self) -> None:
+        """The state :mod:`~granlammps.engines.chain.hermite` keeps per chain: u, v, a, steps, sampled totals and
+        contact forces of the last three peak samples, the sample count, a scratch for the KE peak times."""
+        B, N = self.s.shape
+        npc = 1 if self.pc is None else len(self.pc)
+        self.ring = np.zeros((B, 3, 3, N))
+        self.rstep = np.zeros((B, 3), np.int64)
+        self.count = np.zeros((B, 1), np.int64)
+        self.rtot = np.zeros((B, 3, N))
+        self.rpc = np.zeros((B, 3, npc))
+        self.ke_t = np.zeros((B, N))
 
     def _due(self, kind: str, step: int) -> int | None:
         """Row of ``kind``'s arrays to write at ``step``, or None (advances the observer's counter)."""
@@ -112,7 +125,7 @@ class Recorder:
     def observe(self, step: int, u, v, forces) -> None:
         """Everything due at ``step``; ``forces`` has just been evaluated at ``u``."""
         if (self.do_force or self.do_ke or self.do_pc) and step % self.peak_every == 0:
-            self.peaks(step, v, forces)
+            self.peaks(step, u, v, forces)
         out = self.out
         if (i := self._due("velocity", step)) is not None:
             out["velocity"][:, i] = v[:, self.vb]
@@ -137,15 +150,17 @@ class Recorder:
         if (i := self._due("force_snapshot", step)) is not None:
             out["force_snapshot"][:, i] = forces.total_compressive()
 
-    def peaks(self, step: int, v, forces) -> None:
+    def peaks(self, step: int, u, v, forces) -> None:
         """Running peaks of the total compressive force [N] (and its time [s]), of the kinetic energy [J] and
-        of chosen contacts' forces [N] (and their times [s])."""
+        of chosen contacts' forces [N] (and their times [s]): the largest samples, then (``hermite``) the
+        maxima between samples (:mod:`~granlammps.engines.chain.hermite`, the compiled loop's own code)."""
         out = self.out
         if self.do_pc:
             f = (forces.f2 if self.pc_second else forces.f)[:, self.pc]
             new = f > out["peak_contact_force"]
             out["peak_contact_force"][new] = f[new]
             out["peak_contact_force_time"][new] = step * self.dt
+        tot = None
         if self.do_force:
             tot = forces.total_compressive()
             new = tot > out["peak_force"]
@@ -153,6 +168,28 @@ class Recorder:
             out["peak_force_time"][new] = step * self.dt
         if self.do_ke:
             np.maximum(out["peak_ke"], 0.5 * self.s.masses * v * v, out=out["peak_ke"])
+        if self.hermite:
+            self._hermite_peaks(step, u, v, forces, tot)
+
+    def _hermite_peaks(self, step: int, u, v, forces, tot) -> None:
+        """Per chain, :func:`granlammps.engines.chain.hermite.sample` on this sample (as the compiled loop calls it)."""
+        from granlammps.engines.chain import hermite
+
+        s, out, flat = self.s, self.out, np.zeros((self.s.shape[0], 1))
+        k2, d02 = (s.k2, s.delta0_2) if s.k2 is not None else (flat, flat)
+        inv_m = 1.0 / s.masses
+        tot = np.zeros(s.shape) if tot is None else tot
+        f2 = forces.f2 if s.k2 is not None else flat
+        no_idx = np.zeros(0, np.int64)
+        for b in range(s.shape[0]):
+            P = (s.k[b], s.delta0[b], s.k2 is not None, k2[b], d02[b], float(s.end_load[b]), inv_m[b])
+            fsrc = (f2 if self.do_pc and self.pc_second else forces.f)[b]
+            hermite.sample(step, self.dt, u[b], v[b], forces.acc[b], P, s.masses[b], self.ring[b], self.rstep[b],
+                           self.count[b], self.rtot[b], tot[b], self.do_force, out.get("peak_force", flat)[b],
+                           out.get("peak_force_time", flat)[b], self.do_ke, out.get("peak_ke", flat)[b], self.ke_t[b],
+                           self.do_pc, self.pc if self.do_pc else no_idx, self.do_pc and self.pc_second,
+                           self.rpc[b], fsrc, out.get("peak_contact_force", flat)[b],
+                           out.get("peak_contact_force_time", flat)[b])
 
     def reduction_steps(self) -> np.ndarray:
         """Sorted steps at which some reduction records (the compiled loop returns to Python there)."""
@@ -160,10 +197,10 @@ class Recorder:
         return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
 
     def kernel_args(self) -> tuple:
-        """The recording arguments of the compiled loops (dummies for what is not requested):
-        peak_every, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
-        then (steps, index, out) of the
-        velocity and contact-force histories and (steps, u_out, v_out) of the snapshots."""
+        """The recording arguments of the compiled loop (dummies for what is not requested): the peak tuple
+        (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c,
+        peak_ct, then the Hermite state ring, rstep, count, rtot, rpc) and the history tuple ((steps, index,
+        out) of the velocity and contact-force histories and (steps, u_out, v_out) of the snapshots)."""
         B = self.s.shape[0]
         no_steps, no_idx, no_out = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((B, 0, 0))
         flat = np.zeros((B, 1))
@@ -173,11 +210,12 @@ class Recorder:
               else (no_steps, no_idx, no_out))
         snap = ((sched["snapshot"], out["u_history"], out["v_history"]) if "snapshot" in sched
                 else (no_steps, no_out, no_out))
-        peaks = (self.do_force, out.get("peak_force", flat), out.get("peak_force_time", flat),
-                 self.do_ke, out.get("peak_ke", flat),
+        peaks = (self.peak_every, self.hermite, self.do_force, out.get("peak_force", flat),
+                 out.get("peak_force_time", flat), self.do_ke, out.get("peak_ke", flat),
                  self.do_pc, self.pc if self.do_pc else no_idx, self.do_pc and self.pc_second,
-                 out.get("peak_contact_force", flat), out.get("peak_contact_force_time", flat))
-        return (self.peak_every, *peaks, *vel, *cf, *snap)
+                 out.get("peak_contact_force", flat), out.get("peak_contact_force_time", flat),
+                 self.ring, self.rstep, self.count, self.rtot, self.rpc)
+        return peaks, (*vel, *cf, *snap)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return self.out

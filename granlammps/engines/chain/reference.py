@@ -121,6 +121,41 @@ def rk4_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
             bar.update(1000)
 
 
+def rkn4_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
+    """Three-stage RKN4 (:func:`granlammps.engines.chain.schemes.step_rkn4`), same arithmetic."""
+    h = dt
+    h2, h28, hh2, hh6, h6 = 0.5 * h, h * h / 8.0, 0.5 * h * h, h * h / 6.0, h / 6.0
+    for step in range(steps):
+        a1 = forces(u).copy()
+        rec.observe(step, u, v, forces)
+        k2 = forces(u + h2 * v + h28 * a1).copy()
+        k3 = forces(u + h * v + hh2 * k2)
+        u += h * v + hh6 * (a1 + 2.0 * k2)
+        v += h6 * (a1 + 4.0 * k2 + k3)
+        if bar is not None and step % 1000 == 999:
+            bar.update(1000)
+
+
+def bm6_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
+    """Blanes-Moan SRKN_6^b (:func:`granlammps.engines.chain.schemes.step_bm6`), same arithmetic."""
+    from granlammps.engines.chain.schemes import BM6_STAGES, BM_B1
+
+    a = forces(u).copy()
+    for step in range(steps):
+        rec.observe(step, u, v, forces)  # forces hold f(u_step)
+        for kick, drift in BM6_STAGES:
+            v += (kick * dt) * a
+            u += (drift * dt) * v
+            a = forces(u).copy()
+        v += (BM_B1 * dt) * a
+        if bar is not None and step % 1000 == 999:
+            bar.update(1000)
+
+
+#: the reference loop of each scheme
+LOOPS = {"rk4": rk4_numpy, "rkn4": rkn4_numpy, "bm6": bm6_numpy}
+
+
 def verlet_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
     """Velocity Verlet (kick, drift, force, kick); ``rec`` observes each step at its start."""
     h2 = 0.5 * dt
@@ -133,3 +168,6 @@ def verlet_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
         v += h2 * a
         if bar is not None and step % 1000 == 999:
             bar.update(1000)
+
+
+LOOPS["verlet"] = verlet_numpy

@@ -1,17 +1,19 @@
-"""The chain engine: batched 1D Hertz chains (SPEC.md §2, eq. 2.1) integrated by RK4 or velocity Verlet.
+"""The chain engine: batched 1D Hertz chains (SPEC.md §2, eq. 2.1) integrated by fixed-step schemes.
 
 A batch of B chains of N beads is integrated at once (arrays B x N, see
 :class:`~granlammps.engines.chain.system.ChainSystem`); displacements u [m]
 are measured from the reference state.  :func:`integrate` records what the
 observers ask for, each at its own trigger's steps.
 
-Integrators: "rk4", classical RK4 (four force evaluations per step);
-"verlet", velocity Verlet (kick-drift-kick), the scheme of LAMMPS' ``fix
-nve``: second order, symplectic, one force evaluation per step.  On the
-ordered chain Verlet reaches a peak-force error of 1e-4 with fewer force
-evaluations than RK4 (whose advantage, order ~2.3 here, is limited by the
-non-smooth Hertz onset), so it is the cheaper scheme at moderate accuracy;
-RK4 wins below ~1e-5 (benchmarks/README.md).
+Integrators (:mod:`~granlammps.engines.chain.schemes`): "rk4", classical RK4 (four
+force evaluations per step); "rkn4", the three-stage Runge-Kutta-Nystrom method of
+order 4; "bm6", the symplectic SRKN_6^b of Blanes & Moan (order 4, six evaluations);
+"verlet", velocity Verlet, the scheme of LAMMPS' ``fix nve`` (order 2, one evaluation).
+``refine``: contact-event refinement (:mod:`~granlammps.engines.chain.events`), the
+steps in which a contact opens or closes redone with substeps landing on the event,
+without which no scheme keeps its order through the Hertz onset.  ``hermite``: peaks
+read between samples (:mod:`~granlammps.engines.chain.hermite`) rather than the
+largest sample.  The measured errors and costs: benchmarks/README.md.
 
 Kernels: "numpy" is the reference loop of :mod:`~granlammps.engines.chain.reference`
 (one Python iteration per step); "numba" the compiled loop of
@@ -32,14 +34,15 @@ from granlammps.observe.observers import PeakForce, check_supported, find
 #: observer kinds the chain engine implements
 SUPPORTED = {"velocity", "contact_force", "energy", "momentum", "virial", "snapshot", "force_snapshot",
              "peak_force", "peak_ke", "peak_contact_force"}
-INTEGRATORS = ("rk4", "verlet")
+INTEGRATORS = ("rk4", "rkn4", "bm6", "verlet")
 KERNELS = ("auto", "numba", "numpy")
 #: steps per compiled call when a progress bar is shown
 _CHUNK = 100_000
 
 
 def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, integrator: str = "rk4",
-              kernel: str = "auto", progress=None) -> dict[str, np.ndarray]:
+              kernel: str = "auto", progress=None, refine: bool = False, hermite: bool = True,
+              stats: dict | None = None) -> dict[str, np.ndarray]:
     """Integrate ``steps`` steps of size ``dt`` [s] from u = 0, v = system.v0.
 
     ``observers``: validated observers (:func:`granlammps.observe.observers.validate_all`); each records
@@ -59,45 +62,54 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
         from granlammps.engines.chain import kernels
 
         kernel = "numba" if kernels.AVAILABLE else "numpy"
-    rec = Recorder(system, dt, steps, observers)
+    require(not refine or kernel == "numba", "refine", "with kernel numba (the NumPy reference has no event "
+            "refinement)", kernel)
+    rec = Recorder(system, dt, steps, observers, hermite=hermite)
     u = np.zeros(system.shape)
     v = system.v0.copy()
     bar = _progress(steps, progress, integrator)
+    counters = np.zeros((system.shape[0], 3), np.int64)
     if kernel == "numba":
-        _compiled(system, dt, steps, integrator, rec, u, v, bar)
+        _compiled(system, dt, steps, integrator, rec, u, v, bar, refine, counters)
     else:
         forces = reference.Forces(system)
-        loop = reference.rk4_numpy if integrator == "rk4" else reference.verlet_numpy
-        loop(dt, steps, rec, forces, u, v, bar)
+        reference.LOOPS[integrator](dt, steps, rec, forces, u, v, bar)
         forces(u)
         rec.observe(steps, u, v, forces)
     if bar is not None:
         bar.close()
+    if stats is not None:
+        from granlammps.engines.chain.events import CAPPED, REDONE, SUBSTEPS
+
+        stats.update(steps_redone=int(counters[:, REDONE].sum()), substeps=int(counters[:, SUBSTEPS].sum()),
+                     steps_over_cap=int(counters[:, CAPPED].sum()))
     return rec.arrays()
 
 
-def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: Recorder, u, v, bar) -> None:
+def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: Recorder, u, v, bar,
+              refine: bool, counters) -> None:
     """The compiled loop, returning to Python only at the reductions' steps (and every ``_CHUNK`` steps for a bar)."""
-    from granlammps.engines.chain import kernels
+    from granlammps.engines.chain import events, kernels
+    from granlammps.engines.chain.schemes import SCHEMES
 
     s = system
+    scheme, _, fsal = SCHEMES[integrator]
     forces = reference.CompiledForces(s)
     common = (s.masses, forces.inv_m, s.k, s.delta0, forces.has2, forces.k2, forces.d02, s.end_load, float(dt))
-    recording = rec.kernel_args()
+    pk, hist = rec.kernel_args()
+    v_scale = float(np.max(np.abs(s.v0))) if np.any(s.v0) else 1.0
+    ev = (bool(refine), events.CAP, events.GRADE_M, float(events.GRADE_G), events.TOL_REL * float(dt) * v_scale)
     red = rec.reduction_steps()
-    cuts = [red, [0, steps]] + ([np.arange(0, steps, _CHUNK)] if bar is not None else [])
-    events = np.unique(np.concatenate(cuts).astype(np.int64))
+    parts = [red, [0, steps]] + ([np.arange(0, steps, _CHUNK)] if bar is not None else [])
+    cuts = np.unique(np.concatenate(parts).astype(np.int64))
     reduce_at = set(red.tolist())
-    a = forces(u).copy() if integrator == "verlet" else None
-    for s0, s1 in zip(events[:-1].tolist(), events[1:].tolist()):
+    a = forces(u).copy() if fsal else np.zeros(s.shape)
+    for s0, s1 in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
         if s0 in reduce_at:
             forces(u)
             rec.reduce(s0, u, v, forces)
         last = s1 == steps
-        if integrator == "rk4":
-            kernels.rk4_steps(u, v, *common, s0, s1 - s0, last, *recording)
-        else:
-            kernels.verlet_steps(u, v, a, *common, s0, s1 - s0, last, *recording)
+        kernels.run_steps(scheme, fsal, ev, u, v, a, *common, s0, s1 - s0, last, pk, hist, counters)
         if bar is not None:
             bar.update(s1 - s0)
     if red.size and red[-1] == steps:
