@@ -8,7 +8,12 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "granlammps"
 UPSTREAM = ("physics", "build", "scene", "observe")
 #: what code outside granlammps/engines may take from it: the entry point and the engine names
-PUBLIC = {"granlammps.engines": {"run", "ENGINES", "world"}}
+PUBLIC = {"granlammps.engines": {"run", "ENGINES", "world"},
+          # the FEM's building blocks: the verification reproductions assemble meshes and bars themselves
+          "granlammps.engines.fem": {"assembly", "bars", "mesh", "modes", "newmark", "q4", "qm6"},
+          "granlammps.engines.lammps.runner": {"load_lammps"},  # `granlammps info` asks LAMMPS itself
+          # until the chain engine takes the exact-geometry law itself (issue 15): the reproduction's own loop
+          "granlammps.engines.chain.geometry": {"ExactLaw", "accel_exact"}}
 
 
 def _imports(path: Path):

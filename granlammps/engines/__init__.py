@@ -3,11 +3,13 @@
 Both engines return the same array names and units, so that analysis does not
 care which one ran.  A chain scene runs on either engine; a packing scene runs
 in LAMMPS, or on the chain engine as its 1D equivalent (normal planar impact,
-layer l = bead l).  An :class:`~granlammps.scene.ensemble.Ensemble` runs all
-its members: as one batch on the chain engine, in turn in LAMMPS; the Result's
-leading axis is the member.  With ``store=DIR`` each member's result is written
-to DIR as soon as it is finished, and found there (not run again) on a rerun of
-the same scene and seed (same engine and package version): a larger ensemble reuses the members a
+layer l = bead l).  A beam scene (granlammps.scene.beam.BeamScene) runs on the
+"fem" engine only (Newmark-Newton finite elements, SPEC.md §6).  An
+:class:`~granlammps.scene.ensemble.Ensemble` runs all its members: as one batch
+on the chain engine, in turn in LAMMPS; the Result's leading axis is the member.
+With ``store=DIR`` each member's result is written to DIR as soon as it is
+finished, and found there (not run again) on a rerun of the same scene and seed
+(same engine and package version): a larger ensemble reuses the members a
 smaller one finished.
 """
 from __future__ import annotations
@@ -20,26 +22,41 @@ from granlammps.errors import require
 from granlammps.observe.observers import time_axes, units
 from granlammps.results import Result
 from granlammps.scene.batch import Batch
+from granlammps.scene.beam import BeamScene
 from granlammps.scene.ensemble import Ensemble
 
-ENGINES = ("chain", "lammps")
+ENGINES = ("chain", "lammps", "fem")
 
 
 def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None, store=None,
-        integrator: str = "rk4", kernel: str = "auto", group_size: int | None = None) -> Result:
-    """Run ``target`` (a ChainScene, a PackingScene, an Ensemble or a Batch of chain scenes) on ``engine``.
+        integrator: str = "rk4", kernel: str = "auto", group_size: int | None = None,
+        solver: str = "schur", refine: bool = False, hermite: bool = True) -> Result:
+    """Run ``target`` (a ChainScene, a PackingScene, an Ensemble or a Batch of chain scenes, or a BeamScene
+    on "fem") on ``engine``.
 
     workdir: LAMMPS run folder (data file, deck, log; a temporary one if None).
     comm: the mpi4py communicator of the LAMMPS run (all its ranks call; default COMM_WORLD).
     progress: a progress bar (None = only on a terminal for long runs; True/False).
     store: folder of finished ensemble members (written as they finish, reused on a rerun).
-    integrator, kernel: chain engine only ("rk4" | "verlet"; "auto" | "numba" | "numpy").
+    integrator, kernel: chain engine only ("rk4" | "rkn4" | "bm6" | "verlet"; "auto" | "numba" | "numpy");
+    refine: chain engine only, contact-event refinement; hermite: chain engine only, peaks read between
+    samples (True) or the largest sample (:mod:`granlammps.engines.chain.solver`).
     group_size: LAMMPS ensembles only: split ``comm`` into groups of this many ranks (``comm.Split``),
     each running its share of the members at the same time (default: one group of every rank).
+    solver: fem engine only: "schur" (one factorisation, Newton on the bar dofs) or "full" (refactorise
+    every Newton iteration, the baseline).
     """
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
+    if isinstance(target, BeamScene) or engine == "fem":
+        require(engine == "fem", "engine", "fem for a BeamScene (chain and lammps run chains and packings)", engine)
+        require(integrator == "rk4" and kernel == "auto", "integrator",
+                "left at its default for the fem engine (Newmark: BeamScene.beta, gamma)", integrator)
+        from granlammps.engines.fem.engine import run_fem
+
+        return run_fem(target, solver=solver)
     if engine == "lammps":
         require(integrator == "rk4" or integrator == "verlet", "integrator", "rk4 or verlet", integrator)
+    kernel = {"kernel": kernel, "refine": refine, "hermite": hermite}  # the chain engine's options
     if isinstance(target, Batch):
         require(engine == "chain", "engine", "chain for a Batch (members integrated together)", engine)
     if isinstance(target, Ensemble):
@@ -58,13 +75,14 @@ def world():
 
 
 def _run_one(scene, engine, workdir, comm, progress, integrator, kernel, count=1, start=None) -> Result:
+    """One scene (or ``count`` realizations of it) on ``engine``; ``kernel``: the chain engine's options."""
     if engine == "lammps":
         from granlammps.engines.lammps import run_lammps_scene
 
         return run_lammps_scene(scene, workdir=workdir, comm=comm, progress=progress)
     from granlammps.engines.chain import run_chain
 
-    return run_chain(scene, count, start, integrator=integrator, kernel=kernel, progress=progress)
+    return run_chain(scene, count, start, integrator=integrator, progress=progress, **kernel)
 
 
 def _member_path(store, ens: Ensemble, engine: str, k: int) -> Path | None:

@@ -10,7 +10,19 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from granlammps.engines.fem import q4, qm6
 from granlammps.errors import require
+
+#: element name -> its vectorised ``element_stiffness(mesh, E, nu, thickness)`` -> (n_el, 8, 8) [N/m]
+ELEMENTS = {"q4": q4.element_stiffness, "qm6": qm6.element_stiffness}
+
+
+def element_stiffness_function(element: str):
+    """The element-stiffness function of ``element``: "q4" (bilinear, 2 x 2 Gauss: locks in shear) or
+    "qm6" (Wilson-Taylor incompatible modes, condensed); both take ``(mesh, E, nu, thickness)``."""
+    require(isinstance(element, str) and element in ELEMENTS, "element",
+            " or ".join(repr(k) for k in ELEMENTS), element)
+    return ELEMENTS[element]
 
 
 def element_dofs(mesh) -> np.ndarray:

@@ -18,6 +18,23 @@ for a linear system); the residual form here has the same fixed point.
 Newton starts from the constant-acceleration predictor
 ``d_n + dt v_n + dt^2 a_n / 2``.
 
+Solvers (``solver=``):
+
+* ``"full"``: every Newton iteration factorises ``K_p`` (sparse LU of all n dofs) and solves
+  for ``Delta`` (the refactorising baseline).
+* ``"schur"`` (default): the bars touch only the dofs of their ends (the top-edge x dofs of an
+  embedded chain).  With ``C`` (n, n_bars) their incidence (``f_bar = C F(s)``, shortenings
+  ``s = C^T x + s0``), ``K_p = A + C k C^T`` where ``A = K_lin + M / (beta dt^2)`` is constant:
+  factorised once (sparse LU), with ``B = A^{-1} C`` and ``G = C^T B`` (n_bars x n_bars) computed
+  once.  Each Newton iteration is the full one rewritten by Woodbury: ``z = A^{-1} (b - C F(s(x)))`` (one solve
+  with the one factorisation; ``b = f(t_{n+1}) + M / (beta dt^2) (d_n + dt v_n + (1/2 - beta) dt^2
+  a_n)``), then with ``D = sqrt(k)`` on the active bars ``u = D (I + D G D)^{-1} D C^T (z - x)``
+  (a small dense Cholesky solve) and ``x' = z - B u``.  So the iterates, and the stopping test on
+  the whole ``x``, are the full path's up to round-off (tests/test_fem_engine.py: one step 8e-14,
+  the same iteration counts), and a chain at rest stays exactly at rest, at the cost of one sparse
+  solve and one (n, n_bars) product per iteration instead of a sparse LU
+  (benchmarks/fem_step_cost.py).  Without bars it is one solve per step.
+
 Note: the criterion is relative to the whole displacement, so on a problem
 whose rigid motion dwarfs the deformation (a struck free chain) it is coarse.
 Measured on the 40-sphere verification chain (tests/test_fem_bars.py): at dt = 5e-8 s
@@ -29,6 +46,7 @@ from __future__ import annotations
 from numbers import Integral
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -83,9 +101,12 @@ def _initial(value, n: int, field: str) -> np.ndarray:
     return out
 
 
+SOLVERS = ("schur", "full")
+
+
 def newmark(stiffness, mass, bars=None, load=None, dt: float = 1e-4, steps: int | None = None, *,
             d0=None, v0=None, beta: float = 0.25, gamma: float = 0.5, tol: float = 1e-3,
-            max_iter: int = 50):
+            max_iter: int = 50, solver: str = "schur", stats: dict | None = None):
     """Generator of ``(t, d, v, a)`` [s, m, m/s, m/s^2]: the initial state at ``t = 0``, then every step.
 
     ``stiffness``: linear stiffness (n, n) [N/m], sparse or None for bars only; ``mass``: lumped mass
@@ -95,59 +116,132 @@ def newmark(stiffness, mass, bars=None, load=None, dt: float = 1e-4, steps: int 
     default), ``a0`` from equilibrium ``M a0 = f(0) - K_lin d0 - f_bar(d0)``.  Newmark ``beta`` in
     (0, 0.5], ``gamma`` in [0.5, 1]; Newton stops at ``||d_{j+1} - d_j|| / ||d_j|| < tol`` and raises
     :class:`~granlammps.errors.ScenarioError` naming the step after ``max_iter`` iterations.
+    ``solver``: "schur" (one factorisation, Newton on the bar dofs) or "full" (refactorise every
+    iteration), see the module docstring.  ``stats``: a dict, if given, kept up to date with
+    ``solver``, ``steps`` and ``iterations`` (Newton iterations so far, summed over steps).
     Inputs are checked when this is called (not at the first ``next``).  Each yielded array is new
     (the generator never changes one it has yielded).
     """
     k, mass = _checked_inputs(stiffness, mass, bars, dt, beta, gamma, tol, max_iter)
     require(steps is None or (isinstance(steps, Integral) and not isinstance(steps, bool) and steps >= 0),
             "steps", "an integer >= 0 or None", steps)
+    require(solver in SOLVERS, "solver", f"one of {SOLVERS}", solver)
+    require(stats is None or isinstance(stats, dict), "stats", "a dict or None", type(stats).__name__)
     n = mass.size
     d, v = _initial(d0, n, "d0"), _initial(v0, n, "v0")
-    return _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter)
+    stats = {} if stats is None else stats
+    stats.update(solver=solver, steps=0, iterations=0)
+    m_eff = mass / (beta * dt * dt)
+    newton = (_FullNewton if solver == "full" else _SchurNewton)(k, m_eff, bars, d)
+    return _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, newton, stats)
 
 
-def _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter):
+class _FullNewton:
+    """Newton iterations on all n dofs, ``K_p`` factorised afresh every iteration (the baseline)."""
+
+    def __init__(self, k, m_eff, bars, d):
+        self.k, self.m_eff, self.bars = k, m_eff, bars
+        if bars is not None:
+            rows, cols, _ = bars.tangent_entries(d)
+        else:
+            rows = cols = np.zeros(0, dtype=np.int64)
+        self.pattern = _Pattern(k + sp.diags(m_eff), rows, cols)
+
+    def start(self, f_ext, history):
+        """Prepare a step with load ``f_ext`` [N] and the Newmark history term [m]."""
+        self.f_ext, self.history = f_ext, history
+
+    def iterate(self, x):
+        """One Newton iteration from ``x``: (next iterate, its increment)."""
+        bars = self.bars
+        f_bar = bars.internal_force(x) if bars is not None else 0.0
+        residual = self.f_ext - (self.k @ x + f_bar) + self.m_eff * (self.history - x)
+        bar_k = bars.tangent_entries(x)[2] if bars is not None else np.zeros(0)
+        delta = spla.splu(self.pattern.matrix(bar_k)).solve(residual)
+        return x + delta, delta
+
+    linear = False
+
+
+class _SchurNewton:
+    """One factorisation of ``A = K_lin + M / (beta dt^2)``; Newton in bar space (module docstring)."""
+
+    def __init__(self, k, m_eff, bars, d):
+        self.m_eff = m_eff
+        self.lu = spla.splu(sp.csc_matrix(k + sp.diags(m_eff)))
+        self.linear = bars is None
+        if self.linear:
+            return
+        self.bars, self.coef = bars, bars.coefficient
+        keep = bars.dofs >= 0
+        cols = np.broadcast_to(np.arange(bars.n_bars)[:, None], bars.dofs.shape)[keep]
+        signs = np.broadcast_to(np.array([1.0, -1.0]), bars.dofs.shape)[keep]
+        # C: internal force = C F, shortening = C^T d + s0
+        self.c = sp.csc_matrix((signs, (bars.dofs[keep], cols)), shape=(d.size, bars.n_bars))
+        self.b = self.lu.solve(self.c.toarray())            # B = A^{-1} C, (n, n_bars)
+        g = (self.c.T @ self.b)                              # G = C^T A^{-1} C, symmetric positive definite
+        self.g = 0.5 * (g + g.T)
+
+    def start(self, f_ext, history):
+        """Prepare a step: the right-hand side ``f_ext + M / (beta dt^2) history`` [N]."""
+        self.rhs = f_ext + self.m_eff * history
+
+    def iterate(self, x):
+        """One Newton iteration from ``x`` in bar space: (next iterate, its increment)."""
+        if self.linear:
+            x_new = self.lu.solve(self.rhs)
+            return x_new, x_new - x
+        s = self.bars.shortening(x)
+        root_s = np.sqrt(np.maximum(s, 0.0))                 # the bars' force and tangent from one s
+        force, kt = self.coef * np.maximum(s, 0.0) * root_s, 1.5 * self.coef * root_s
+        z = self.lu.solve(self.rhs - self.c @ force)         # the bars' force held at F(x)
+        act = np.flatnonzero(kt > 0.0)
+        if act.size == 0:
+            return z, z - x
+        # u = k e, (I + G k) e = C^T (z - x): u = D (I + D G D)^{-1} D C^T (z - x), D = sqrt(k) on active bars
+        root = np.sqrt(kt[act])
+        small = np.eye(act.size) + root[:, None] * self.g[np.ix_(act, act)] * root[None, :]
+        u = np.zeros_like(force)
+        u[act] = root * sla.cho_solve(sla.cho_factor(small, check_finite=False),
+                                      root * (self.bars.shortening(z) - s)[act], check_finite=False)
+        x_new = z - self.b @ u
+        return x_new, x_new - x
+
+
+def _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, newton, stats):
     """The generator behind :func:`newmark` (inputs already checked)."""
     n = mass.size
     zero = np.zeros(n)
     force = (lambda t: zero) if load is None else load
-
-    def internal(x):
-        return k @ x + (bars.internal_force(x) if bars is not None else 0.0)
 
     def external(t):
         f = np.asarray(force(t), dtype=float)
         require(f.shape == (n,), "load", f"a function of t returning ({n},) forces [N]", f.shape)
         return f
 
-    a = (external(0.0) - internal(d)) / mass
-    m_eff = mass / (beta * dt * dt)
-    if bars is not None:
-        rows, cols, _ = bars.tangent_entries(d)
-    else:
-        rows = cols = np.zeros(0, dtype=np.int64)
-    pattern = _Pattern(k + sp.diags(m_eff), rows, cols)
+    f_bar = bars.internal_force(d) if bars is not None else 0.0
+    a = (external(0.0) - (k @ d + f_bar)) / mass
     t, step = 0.0, 0
     yield t, d, v, a
     while steps is None or step < steps:
         step += 1
         t = step * dt
-        f_ext = external(t)
         history = d + dt * v + (0.5 - beta) * dt * dt * a      # d_n + dt v_n + (1/2 - beta) dt^2 a_n
+        newton.start(external(t), history)
         x = d + dt * v + 0.5 * dt * dt * a
-        for _ in range(max_iter):
-            residual = f_ext - internal(x) + m_eff * (history - x)
-            bar_k = bars.tangent_entries(x)[2] if bars is not None else np.zeros(0)
-            delta = spla.splu(pattern.matrix(bar_k)).solve(residual)
-            x_new = x + delta
-            size, ref = np.linalg.norm(delta), np.linalg.norm(x)
-            x = x_new
+        for it in range(1, max_iter + 1):
+            x_old = x
+            x, delta = newton.iterate(x_old)
+            if newton.linear:
+                break
+            size, ref = np.linalg.norm(delta), np.linalg.norm(x_old)
             if size == 0.0 or size < tol * ref:
                 break
         else:
             raise ScenarioError(f"newmark: Newton did not converge in max_iter = {max_iter} iterations at "
                                 f"step {step} (t = {t:.6g} s); last ||dd||/||d|| = {size / max(ref, 1e-300):.3g}"
                                 f" (tol {tol:g}): reduce dt or raise max_iter")
+        stats["steps"], stats["iterations"] = step, stats["iterations"] + it
         a_new = (x - history) / (beta * dt * dt)
         v = v + dt * ((1.0 - gamma) * a + gamma * a_new)
         d, a = x, a_new
