@@ -1,12 +1,14 @@
-"""Command line: ``granlammps demo | run | reproduce``.  A thin layer over the library.
+"""Command line: ``granlammps demo | run | reproduce | info``.  A thin layer over the library.
 
-User errors (:class:`~granlammps.errors.ScenarioError`) are printed on one
-line and exit with status 2.  Under ``mpirun`` every rank runs; only rank 0
-prints and writes.
+Progress bars (tqdm, rank 0) appear on a terminal for long runs (chain engine: >= 1e5 steps;
+LAMMPS: >= 5e4 steps); ``--quiet`` turns them off.  User errors
+(:class:`~granlammps.errors.ScenarioError`) are printed on one line and exit with status 2.
+Under ``mpirun`` every rank runs; only rank 0 prints and writes.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -36,12 +38,14 @@ def _say(*args) -> None:
 
 
 def cmd_demo(args) -> int:
-    from granlammps.demo import demo
+    from granlammps.demo import demo, summary_lines
 
-    paths = demo(Path(args.out).resolve(), comm=_comm())
+    paths = demo(Path(args.out).resolve(), comm=_comm(), progress=False if args.quiet else None)
     _say(f"figure: {paths['figure']}")
     _say(f"data:   {paths['data']}  (reopen with granlammps.results.load_results)")
     _say(f"LAMMPS deck: {paths['deck']}  (rerun with: lmp -in {paths['deck'].name}, from its folder)")
+    for line in summary_lines(paths["values"]):
+        _say(line)
     return 0
 
 
@@ -50,11 +54,13 @@ def cmd_run(args) -> int:
     from granlammps.scene.files import load_scene
 
     scene = load_scene(args.scene)
+    if args.h5md:
+        _check_h5md(scene)
     out = Path(args.out)
     workdir = out / f"{scene.name}-lammps" if args.engine == "lammps" else None
     comm = _comm() if args.engine == "lammps" else None
     store = out / f"{scene.name}-members" if isinstance(scene, Ensemble) else None
-    result = run(scene, args.engine, workdir=workdir, comm=comm, progress=None, store=store,
+    result = run(scene, args.engine, workdir=workdir, comm=comm, progress=False if args.quiet else None, store=store,
                  group_size=args.group_size)
     if _rank() == 0:
         path = result.save(out / f"{scene.name}.{args.engine}.h5")
@@ -63,7 +69,33 @@ def cmd_run(args) -> int:
         print(f"{scene.name}: {scene.span().n_particles} spheres{members}, {scene.steps} steps of {scene.dt:.3g} s "
               f"on {args.engine} ({prov['ranks']} rank(s)), {prov['wall_s']:.2f} s wall")
         print(f"result: {path}")
+        for traj in _write_h5md(scene, result, path) if args.h5md else ():
+            print(f"trajectory (H5MD, opens with MDAnalysis.Universe): {traj}")
     return 0
+
+
+def _check_h5md(scene) -> None:
+    """Refuse --h5md before running when the scene cannot give a trajectory."""
+    from granlammps.errors import require
+    from granlammps.observe import Snapshot
+    from granlammps.observe.observers import find
+    from granlammps.scene.chain import ChainScene
+
+    one = scene.scene if isinstance(scene, Ensemble) else scene
+    require(isinstance(one, ChainScene), "--h5md", "used with a chain scene (a packing's snapshots hold the "
+            "axial displacement only; its LAMMPS run folder keeps the 3D dump)", type(one).__name__)
+    require(find(one.observers, Snapshot) is not None, "--h5md",
+            'used with a snapshot observer in the scene file ([[observe]] kind = "snapshot")')
+
+
+def _write_h5md(scene, result, path: Path) -> list[Path]:
+    """The H5MD trajectory beside the result file: ``<name>.<engine>.h5md`` (one per member of an ensemble:
+    ``<name>.<engine>.m<k>.h5md``)."""
+    from granlammps.h5md import write_h5md
+
+    if not isinstance(scene, Ensemble):
+        return [write_h5md(path.with_suffix(".h5md"), result, scene)]
+    return [write_h5md(path.with_suffix(f".m{k:04d}.h5md"), result, scene, member=k) for k in range(scene.realizations)]
 
 
 def cmd_reproduce(args) -> int:
@@ -72,10 +104,44 @@ def cmd_reproduce(args) -> int:
     if args.list or args.id is None:
         _say(listing())
         return 0
-    folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed, comm=_comm(),
-                            realizations=args.realizations, group_size=args.group_size)
+    with _quiet_runs(args.quiet):
+        folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed,
+                                comm=_comm(), realizations=args.realizations, group_size=args.group_size)
     _say(f"{args.id}: wrote {folder / 'result.json'}, {folder / 'data.h5'} and figures in {folder}")
     return 0
+
+
+@contextlib.contextmanager
+def _quiet_runs(quiet: bool):
+    """With ``quiet``, every run of this command without a progress bar.
+
+    The reproductions call ``granlammps.run`` themselves and ``run_experiment`` takes no progress
+    argument, so the one function every run goes through (``granlammps.engines._run_one``) is
+    wrapped for the duration of the command to pass ``progress=False``.
+    """
+    if not quiet:
+        yield
+        return
+    import granlammps.engines as engines
+
+    inner = engines._run_one
+
+    def silent(scene, engine, workdir, comm, progress, *args, **kw):
+        return inner(scene, engine, workdir, comm, False, *args, **kw)
+
+    engines._run_one = silent
+    try:
+        yield
+    finally:
+        engines._run_one = inner
+
+
+def cmd_info(args) -> int:
+    from granlammps.info import collect, report
+
+    text, status = report(collect())
+    _say(text)
+    return status
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -83,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     d = sub.add_parser("demo", help="ordered steel chain on both engines, with a figure (under a minute)")
     d.add_argument("--out", default="granlammps-demo", help="output folder (default: ./granlammps-demo)")
+    d.add_argument("--quiet", action="store_true", help="no progress bars")
     d.set_defaults(func=cmd_demo)
     r = sub.add_parser("run", help="run one scene file (TOML, see inputs/)")
     r.add_argument("scene", help="scene file, e.g. inputs/ordered-chain.quick.toml")
@@ -90,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="results", help="output folder (default: ./results)")
     r.add_argument("--group-size", type=int, default=None, metavar="K",
                    help="LAMMPS ensembles under mpirun: groups of K ranks run members at the same time")
+    r.add_argument("--h5md", action="store_true",
+                   help="also write the trajectory (needs a snapshot observer) in the H5MD layout beside the result")
+    r.add_argument("--quiet", action="store_true", help="no progress bars")
     r.set_defaults(func=cmd_run)
     x = sub.add_parser("reproduce", help="run an experiment of the catalog (--list shows them)")
     x.add_argument("id", nargs="?", help="experiment id")
@@ -104,7 +174,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "per eps: e.g. 4,0.6=15 (4 members, 15 at eps = 0.6)")
     x.add_argument("--group-size", type=int, default=None, metavar="K",
                    help="LAMMPS ensembles under mpirun: groups of K ranks run members at the same time")
+    x.add_argument("--quiet", action="store_true", help="no progress bars")
     x.set_defaults(func=cmd_reproduce)
+    i = sub.add_parser("info", help="versions of LAMMPS, MPI, numba, h5py, MDAnalysis; the LAMMPS styles used: "
+                                    "exit 1 naming what is missing")
+    i.set_defaults(func=cmd_info)
     return p
 
 

@@ -120,6 +120,92 @@ def test_demo(tmp_path):
     # the LAMMPS histories come from its dump through MDAnalysis
     v_c, v_l = res["chain"]["v_history"], res["lammps"]["v_history"]
     assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 1e-3
+    _check_demo_result(proc.stdout, res["chain"], res["lammps"])
+
+
+def _number(pattern, text):
+    m = re.search(pattern, text)
+    assert m, (pattern, text)
+    return float(m.group(1))
+
+
+def _check_demo_result(out, chain, lmp):
+    """The demo's printed result equals what the arrays of demo.h5 give, recomputed here on their own."""
+    from granlammps.demo import demo_scene
+
+    scene = demo_scene()
+    first, last = (int(_number(p, out)) for p in (r"beads (\d+)\.\.\d+", r"beads \d+\.\.(\d+)"))
+    beads = np.arange(first, last + 1)
+    speed = np.polyfit(chain["peak_force_time"][0][beads], scene.positions[beads], 1)[0]
+    f_m = np.mean(chain["contact_force"][0].max(axis=0))
+    E, nu, R, rho = 200e9, 0.3, 5e-3, 7850.0  # the demo's steel beads (SPEC.md 2.11)
+    nesterenko = 0.68 * (E / (R * rho**1.5 * (1 - nu**2))) ** (1 / 3) * f_m ** (1 / 6)
+    dv = np.max(np.abs(lmp["velocity"][0] - chain["velocity"][0])) / np.max(np.abs(chain["velocity"][0]))
+
+    def drift(r):
+        e = r["ke"][0] + r["pe"][0]
+        return np.max(np.abs(e - e[0])) / e[0]
+
+    printed = {"speed": (r"speed ([\d.]+) m/s,", speed, 0.05), "F_m": (r"F_m = ([\d.]+) N", f_m, 0.05),
+               "Nesterenko": (r"F_m\^\(1/6\) = ([\d.]+) m/s", nesterenko, 0.05),
+               "dv": (r"max \|v\| = ([\d.e+-]+) ", dv, 0.005 * dv),
+               "drift chain": (r"chain RK4 ([\d.e+-]+),", drift(chain), 0.005 * drift(chain)),
+               "drift lammps": (r"Verlet\) ([\d.e+-]+)", drift(lmp), 0.005 * drift(lmp))}
+    for name, (pattern, value, rounding) in printed.items():
+        assert _number(pattern, out) == pytest.approx(value, abs=rounding), name
+    assert _number(r"speed ([+-][\d.]+) % from it", out) == pytest.approx(100 * (speed / nesterenko - 1), abs=0.005)
+    # the physics the lines state: Nesterenko's long-wave speed within a few percent for the discrete chain
+    # (measured +1.6 %), the engines alike (3.4e-5), energy conserved (chain 5.4e-9, LAMMPS 1.9e-6)
+    assert abs(speed / nesterenko - 1) < 0.05 and dv < 1e-3
+    assert drift(chain) < 1e-7 and drift(lmp) < 2e-5
+
+
+def test_run_writes_an_h5md_trajectory_that_mdanalysis_opens(tmp_path):
+    import warnings
+
+    import MDAnalysis as mda
+
+    scene = tmp_path / "s.toml"
+    scene.write_text('name = "s"\n' + CHAIN + '[[observe]]\nkind = "snapshot"\nevery = 200\n')
+    proc = granlammps("run", str(scene), "--h5md", "--quiet", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert f"trajectory (H5MD, opens with MDAnalysis.Universe): {tmp_path / 's.chain.h5md'}" in proc.stdout
+    res = load_results(tmp_path / "s.chain.h5")["result"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(tmp_path / "s.chain.h5md"))
+    assert u.trajectory.n_frames == len(res["time"]) == 21 and u.atoms.n_atoms == 20
+    u.trajectory[-1]
+    assert u.trajectory.ts.time == pytest.approx(res["time"][-1] * 1e12)  # ps
+
+
+def test_h5md_without_a_snapshot_exits_2_before_running(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('name = "s"\n' + CHAIN + '[[observe]]\nkind = "velocity"\nparticles = [0]\nevery = 20\n')
+    proc = granlammps("run", str(scene), "--h5md", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "--h5md" in proc.stderr and "snapshot" in proc.stderr, proc.stderr
+    assert not (tmp_path / "s.chain.h5").exists()
+
+
+def test_quiet_turns_the_progress_bars_off(tmp_path, monkeypatch, capsys):
+    import granlammps as g
+    import granlammps.engines as engines
+    from granlammps import cli
+
+    scene = g.ChainScene.uniform(5, duration=1e-5, dt=5e-8)
+    g.run(scene, "chain", progress=True)
+    assert "chain rk4" in capsys.readouterr().err  # a bar, asked for
+    with cli._quiet_runs(True):  # what reproduce --quiet wraps the experiment in
+        g.run(scene, "chain", progress=True)
+    assert capsys.readouterr().err == ""
+    seen = []
+    monkeypatch.setattr(engines, "run", lambda *a, **kw: seen.append(kw["progress"]) or g.run(*a, **kw))
+    (tmp_path / "s.toml").write_text('name = "s"\n' + CHAIN + '[[observe]]\nkind = "energy"\nevery = 20\n')
+    for flags in ((), ("--quiet",)):
+        assert cli.main(["run", str(tmp_path / "s.toml"), "--out", str(tmp_path), *flags]) == 0
+    assert seen == [None, False]  # None: a bar on a terminal for long runs; --quiet: none
+    for command in (["demo"], ["reproduce", "crosscheck-chain"]):
+        assert cli.build_parser().parse_args(command + ["--quiet"]).quiet
 
 
 def test_run_ensemble_scene_file_stores_members_and_reuses_them(tmp_path):
