@@ -1,4 +1,7 @@
-"""Command line: ``granlammps demo | run | reproduce | info``.  A thin layer over the library.
+"""Command line: ``granlammps demo | run | reproduce | record | info``.  A thin layer over the library.
+
+``granlammps reproduce ID --full --record`` (or ``granlammps record ID``) writes the record of a full run
+(:mod:`granlammps.reproduce.records`); ``granlammps reproduce --list`` shows the records' values.
 
 Progress bars (tqdm, rank 0) appear on a terminal for long runs (chain engine: >= 1e5 steps;
 LAMMPS: >= 5e4 steps); ``--quiet`` turns them off.  User errors
@@ -8,12 +11,15 @@ Under ``mpirun`` every rank runs; only rank 0 prints and writes.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
 from pathlib import Path
 
 from granlammps.errors import ScenarioError
 from granlammps.scene.ensemble import Ensemble
+
+DEFAULT_SEED = 12345
+#: the records shipped with the package (granlammps.reproduce.records.RECORDS, without importing it here)
+RECORDS = str(Path(__file__).with_name("reproduce") / "records")
 
 
 def _rank() -> int:
@@ -99,41 +105,63 @@ def _write_h5md(scene, result, path: Path) -> list[Path]:
 
 
 def cmd_reproduce(args) -> int:
-    from granlammps.reproduce import listing, run_experiment
+    from granlammps.reproduce import records, run_experiment
 
     if args.list or args.id is None:
-        _say(listing())
+        _say(records.listing(args.records))
         return 0
-    with _quiet_runs(args.quiet):
-        folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed,
-                                comm=_comm(), realizations=args.realizations, group_size=args.group_size)
+    if args.record:
+        from granlammps.errors import require
+
+        require(args.full, "--record", "with --full (quick results are not recorded)", "quick")
+    comm = _comm()
+    folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed,
+                            comm=comm, realizations=args.realizations, group_size=args.group_size,
+                            progress=False if args.quiet else None)
     _say(f"{args.id}: wrote {folder / 'result.json'}, {folder / 'data.h5'} and figures in {folder}")
+    if args.record and comm.rank == 0:
+        path = records.record(folder / "result.json", _command(args, comm.size), ranks=comm.size, folder=args.records,
+                              note=args.note)
+        print(f"{args.id}: recorded in {path}", flush=True)
     return 0
 
 
-@contextlib.contextmanager
-def _quiet_runs(quiet: bool):
-    """With ``quiet``, every run of this command without a progress bar.
+def _command(args, ranks: int) -> str:
+    """The command that reproduces a ``reproduce --full`` run (its output folder left out)."""
+    import shlex
 
-    The reproductions call ``granlammps.run`` themselves and ``run_experiment`` takes no progress
-    argument, so the one function every run goes through (``granlammps.engines._run_one``) is
-    wrapped for the duration of the command to pass ``progress=False``.
-    """
-    if not quiet:
-        yield
-        return
-    import granlammps.engines as engines
+    parts = ["granlammps", "reproduce", args.id, "--full"]
+    if args.seed != DEFAULT_SEED:
+        parts += ["--seed", str(args.seed)]
+    if args.realizations is not None:
+        parts += ["--realizations", str(args.realizations)]
+    if args.group_size is not None:
+        parts += ["--group-size", str(args.group_size)]
+    return (f"mpirun -n {ranks} " if ranks > 1 else "") + shlex.join(parts)
 
-    inner = engines._run_one
 
-    def silent(scene, engine, workdir, comm, progress, *args, **kw):
-        return inner(scene, engine, workdir, comm, False, *args, **kw)
+def cmd_record(args) -> int:
+    """``granlammps record ID ... | --all``: rerun each id with ``--full`` and the options of its current
+    record (its stored command: seed, realizations, group size; the defaults if it has none), then record."""
+    import shlex
 
-    engines._run_one = silent
-    try:
-        yield
-    finally:
-        engines._run_one = inner
+    from granlammps.errors import require
+    from granlammps.reproduce import DESCRIPTIONS, records, registry
+
+    reg = registry()
+    ids = [e for e in DESCRIPTIONS if e in reg] if args.all else args.ids
+    require(args.all != bool(args.ids), "record", "one or more ids, or --all (not both)", " ".join(args.ids))
+    for eid in ids:
+        require(eid in reg, "experiment id", "implemented (see `granlammps reproduce --list`)", eid)
+    for eid in ids:
+        old = records.load(eid, args.records)
+        argv = shlex.split(old["recorded"]["command"]) if old else ["granlammps", "reproduce", eid, "--full"]
+        opts = build_parser().parse_args(argv[argv.index("granlammps") + 1:])
+        require(opts.command == "reproduce" and opts.id == eid and opts.full, f"records/{eid}.json: recorded.command",
+                f"granlammps reproduce {eid} --full [options]", old and old["recorded"]["command"])
+        opts.out, opts.quiet, opts.record, opts.records, opts.note = args.out, args.quiet, True, args.records, args.note
+        cmd_reproduce(opts)
+    return 0
 
 
 def cmd_info(args) -> int:
@@ -163,19 +191,34 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
     x = sub.add_parser("reproduce", help="run an experiment of the catalog (--list shows them)")
     x.add_argument("id", nargs="?", help="experiment id")
-    x.add_argument("--list", action="store_true", help="list every experiment id and whether it is implemented")
+    x.add_argument("--list", action="store_true",
+                   help="every experiment id: recorded / implemented / planned, and the recorded values")
     mode = x.add_mutually_exclusive_group()
     mode.add_argument("--quick", action="store_true", help="small sizes (default)")
     mode.add_argument("--full", action="store_true", help="thesis sizes")
     x.add_argument("--out", default="results", help="output folder (default: ./results)")
-    x.add_argument("--seed", type=int, default=12345, help="seed of the random realizations")
+    x.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the random realizations")
     x.add_argument("--realizations", default=None, metavar="N[,EPS=M...]",
                    help="ensemble size of the experiments that have one (default: the sizes file's); "
                         "per eps: e.g. 4,0.6=15 (4 members, 15 at eps = 0.6)")
     x.add_argument("--group-size", type=int, default=None, metavar="K",
                    help="LAMMPS ensembles under mpirun: groups of K ranks run members at the same time")
     x.add_argument("--quiet", action="store_true", help="no progress bars")
+    x.add_argument("--record", action="store_true",
+                   help="with --full: copy the result to the records (granlammps/reproduce/records/<id>.json) "
+                        "with the command, commit, date, machine and wall time")
+    x.add_argument("--note", default=None,
+                   help="with --record: a note kept in the record (e.g. what shared the machine)")
+    x.add_argument("--records", default=RECORDS, metavar="DIR", help=argparse.SUPPRESS)  # tests: another folder
     x.set_defaults(func=cmd_reproduce)
+    c = sub.add_parser("record", help="rerun ids with --full (the options of their current record) and record them")
+    c.add_argument("ids", nargs="*", metavar="ID", help="experiment ids")
+    c.add_argument("--all", action="store_true", help="every implemented id (hours)")
+    c.add_argument("--out", default="results", help="output folder of the runs (default: ./results)")
+    c.add_argument("--quiet", action="store_true", help="no progress bars")
+    c.add_argument("--note", default=None, help="a note kept in the records (e.g. what shared the machine)")
+    c.add_argument("--records", default=RECORDS, metavar="DIR", help=argparse.SUPPRESS)
+    c.set_defaults(func=cmd_record)
     i = sub.add_parser("info", help="versions of LAMMPS, MPI, numba, h5py, MDAnalysis; the LAMMPS styles used: "
                                     "exit 1 naming what is missing")
     i.set_defaults(func=cmd_info)

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granlammps.reproduce import DESCRIPTIONS, listing, readme_block
+from granlammps.reproduce import DESCRIPTIONS, registry
+from granlammps.reproduce.records import coverage_block, listing, load_all, readme_block, status
 from granlammps.results import load_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,13 +26,29 @@ def test_catalog_lists_every_spec_experiment():
     assert ids and ids <= set(DESCRIPTIONS)
     out = granlammps("reproduce", "--list").stdout
     for eid in DESCRIPTIONS:
-        assert re.search(rf"^{re.escape(eid)}\s+(implemented|planned)\s", out, flags=re.M), eid
+        assert re.search(rf"^{re.escape(eid)}\s+(recorded|implemented|planned)\s", out, flags=re.M), eid
 
 
-def test_readme_catalog_is_in_sync():
-    assert readme_block() in (ROOT / "README.md").read_text(), (
-        "README catalog is stale: run python -c 'from granlammps.reproduce import sync_readme; sync_readme(\"README.md\")'")
+STALE = ("README {} is stale (the catalog, the registry or the records changed): run "
+         "python -c 'from granlammps.reproduce.records import sync_readme; sync_readme(\"README.md\")'")
+
+
+def test_readme_catalog_table_is_the_generated_one():
+    readme = (ROOT / "README.md").read_text()
+    assert readme_block() in readme, STALE.format("catalog table")
+    # the table README shows: one row per catalog id, its status from the registry and the shipped records
+    reg, records = registry(), load_all()
+    block = readme[readme.index("<!-- catalog:start -->"):readme.index("<!-- catalog:end -->")]
+    rows = {m.group(1): m.group(2) for m in re.finditer(r"^\| `([a-z0-9-]+)` \|.*\| ([^|]+) \|$", block, flags=re.M)}
+    assert list(rows) == list(DESCRIPTIONS)
+    for eid, last in rows.items():
+        assert last.split()[0].rstrip(",") == status(eid, reg, records), eid
     assert "crosscheck-chain" in listing()
+
+
+def test_readme_coverage_statement_is_the_generated_one():
+    readme = (ROOT / "README.md").read_text()
+    assert coverage_block() in readme.split("## Quick start")[0], STALE.format("coverage statement (opening)")
 
 
 def test_readme_quick_start_is_what_ci_runs():
@@ -190,14 +207,17 @@ def test_h5md_without_a_snapshot_exits_2_before_running(tmp_path):
 def test_quiet_turns_the_progress_bars_off(tmp_path, monkeypatch, capsys):
     import granlammps as g
     import granlammps.engines as engines
+    import granlammps.reproduce as reproduce
     from granlammps import cli
 
     scene = g.ChainScene.uniform(5, duration=1e-5, dt=5e-8)
     g.run(scene, "chain", progress=True)
     assert "chain rk4" in capsys.readouterr().err  # a bar, asked for
-    with cli._quiet_runs(True):  # what reproduce --quiet wraps the experiment in
-        g.run(scene, "chain", progress=True)
-    assert capsys.readouterr().err == ""
+    asked = []  # reproduce --quiet hands progress=False to the experiment (its Context passes it to every run)
+    monkeypatch.setattr(reproduce, "run_experiment", lambda *a, **kw: asked.append(kw["progress"]) or tmp_path)
+    for flags in ((), ("--quiet",)):
+        assert cli.main(["reproduce", "crosscheck-chain", "--out", str(tmp_path), *flags]) == 0
+    assert asked == [None, False]
     seen = []
     monkeypatch.setattr(engines, "run", lambda *a, **kw: seen.append(kw["progress"]) or g.run(*a, **kw))
     (tmp_path / "s.toml").write_text('name = "s"\n' + CHAIN + '[[observe]]\nkind = "energy"\nevery = 20\n')

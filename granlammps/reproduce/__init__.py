@@ -2,7 +2,8 @@
 
 ``run_experiment(id, mode, out, seed)`` calls the registered function with a
 :class:`Context` and writes ``out/id/result.json``, ``out/id/data.h5`` and
-``out/id/*.png`` (rank 0 only; every rank runs the LAMMPS parts).
+``out/id/*.png`` (rank 0 only; every rank runs the LAMMPS parts).  Records of full runs and the
+catalog views (``--list``, the README table) are in :mod:`granlammps.reproduce.records`.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ DESCRIPTIONS = {eid: (where, text) for eid, where, text in ENTRIES}
 _REGISTRY: dict[str, Callable] = {}
 #: Modules that register experiments (imported on first use).
 _MODULES = ("crosscheck", "chain_decay", "chain_dynamics", "equivalence", "plane_waves", "angular", "angular_two_layer",
-            "point_impact", "point_snapshots", "dimer_scan", "dimer_waves")
+            "point_impact", "point_snapshots", "dimer_scan", "dimer_waves", "beam")
 MODES = ("quick", "full")
 
 
@@ -30,8 +31,9 @@ MODES = ("quick", "full")
 class Context:
     """What an experiment function gets: mode, seed, output folder, MPI communicator; ``realizations``
     (None: the sizes file's ensemble size; an int: every ensemble's; a dict {eps: count}, key None the
-    default for the eps not listed: see :func:`parse_realizations`) and ``group_size`` (ranks per LAMMPS
-    ensemble group)."""
+    default for the eps not listed: see :func:`parse_realizations`), ``group_size`` (ranks per LAMMPS
+    ensemble group) and ``progress``, what the experiment passes to ``granlammps.run`` (None: a bar on a
+    terminal for long runs; False: none; True: always)."""
 
     id: str
     mode: str
@@ -40,6 +42,7 @@ class Context:
     comm: object = None
     realizations: int | dict | None = None
     group_size: int | None = None
+    progress: bool | None = None
 
     def realizations_of(self, eps: float) -> int | None:
         """Ensemble size asked for the ensemble of degree of randomness ``eps`` (None: the sizes file's)."""
@@ -78,7 +81,8 @@ class Context:
 
 @dataclass
 class Report:
-    """What an experiment function returns."""
+    """What an experiment function returns.  ``headline``: the keys of ``values`` the catalog shows
+    (:mod:`granlammps.reproduce.records`; empty: its default choice)."""
 
     values: dict
     thesis: dict = field(default_factory=dict)
@@ -86,6 +90,7 @@ class Report:
     figures: dict = field(default_factory=dict)
     engine: str = "chain"
     notes: list = field(default_factory=list)
+    headline: tuple = ()
 
 
 def register(eid: str):
@@ -103,17 +108,6 @@ def registry() -> dict[str, Callable]:
     for mod in _MODULES:
         importlib.import_module(f"{__name__}.{mod}")
     return _REGISTRY
-
-
-def listing() -> str:
-    """The catalog as text: id, implemented or not, section, description."""
-    reg = registry()
-    width = max(len(e) for e in DESCRIPTIONS)
-    lines = []
-    for eid, (where, text) in DESCRIPTIONS.items():
-        mark = "implemented" if eid in reg else "planned    "
-        lines.append(f"{eid:<{width}}  {mark}  {where}: {text}")
-    return "\n".join(lines)
 
 
 def parse_realizations(text: str) -> int | dict:
@@ -142,9 +136,10 @@ def _check_realizations(r) -> None:
 
 
 def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", seed: int = 12345, comm=None,
-                   realizations: int | dict | None = None, group_size: int | None = None) -> Path:
-    """Run experiment ``eid`` and write its files; returns ``out/eid``.  ``realizations``: see
-    :class:`Context` (a string is read by :func:`parse_realizations`)."""
+                   realizations: int | dict | None = None, group_size: int | None = None,
+                   progress: bool | None = None) -> Path:
+    """Run experiment ``eid`` and write its files; returns ``out/eid``.  ``realizations``, ``progress``:
+    see :class:`Context` (a string ``realizations`` is read by :func:`parse_realizations`)."""
     require(eid in DESCRIPTIONS, "experiment id", "one of `granlammps reproduce --list`", eid)
     reg = registry()
     require(eid in reg, "experiment id", f"implemented (see `granlammps reproduce --list`); {eid} is planned", eid)
@@ -154,7 +149,7 @@ def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", s
     _check_realizations(realizations)
     folder = Path(out) / eid
     ctx = Context(id=eid, mode=mode, seed=seed, out=folder, comm=comm, realizations=realizations,
-                  group_size=group_size)
+                  group_size=group_size, progress=progress)
     t0 = time.perf_counter()
     report = reg[eid](ctx)
     wall = time.perf_counter() - t0
@@ -172,6 +167,8 @@ def _write(ctx: Context, report: Report, wall: float) -> None:
         "id": ctx.id, "mode": ctx.mode, "values": report.values, "thesis": report.thesis,
         "engine": report.engine, "wall_s": wall, "seed": ctx.seed, "notes": report.notes, "provenance": prov,
     }
+    if report.headline:
+        doc["headline"] = list(report.headline)
     if isinstance(ctx.realizations, dict):
         doc["realizations"] = {("default" if k is None else f"{k:g}"): n for k, n in ctx.realizations.items()}
     elif ctx.realizations is not None:
@@ -187,21 +184,11 @@ def _write(ctx: Context, report: Report, wall: float) -> None:
 
 def _atomic_text(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
-def readme_block() -> str:
-    """The catalog as it appears in README.md (between the catalog markers)."""
-    return "<!-- catalog:start -->\n```\n" + listing() + "\n```\n<!-- catalog:end -->"
-
-
-def sync_readme(path: str | Path) -> bool:
-    """Rewrite the catalog block of README.md at ``path``; True if it changed."""
-    path = Path(path)
-    text = path.read_text()
-    start, end = text.index("<!-- catalog:start -->"), text.index("<!-- catalog:end -->") + len("<!-- catalog:end -->")
-    new = text[:start] + readme_block() + text[end:]
-    path.write_text(new)
-    return new != text
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)  # mkstemp's 0600 would make a shipped record unreadable to other users
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -8,6 +8,8 @@ thesis counts from 1, so its "layers 1-2" are our pair 0-1).
 """
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from granlammps import run
@@ -29,8 +31,8 @@ FAMILY = "angular"
 CONTACT_PAIRS = (0, 5, 10, 14)
 
 
-def _chain(scene):
-    return run(scene, "chain")
+def _chain(scene, progress=None):
+    return run(scene, "chain", progress=progress)
 
 
 def oblique(ctx: Context, sz: dict, theta: float, speed: float | None = None, velocities=False,
@@ -40,11 +42,12 @@ def oblique(ctx: Context, sz: dict, theta: float, speed: float | None = None, ve
     speed = sz["impact_speed_m_per_s"] if speed is None else speed
     pk = oblique_packing(sz)
     if duration is None:
-        duration = equivalent_duration(_chain, pk, speed, sz["dt_s"], sz["every"], sz["radius_m"],
-                                       material(sz["material"]), theta)
+        duration = equivalent_duration(partial(_chain, progress=ctx.progress), pk, speed, sz["dt_s"], sz["every"],
+                                       sz["radius_m"], material(sz["material"]), theta)
     scene = oblique_scene(sz, theta, duration, speed, velocities)
     workdir = ctx.out / f"lammps-hex2d-{speed:g}-{theta:g}"
-    res = ctx.cached(scene.name, lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir), key=scene.fingerprint())
+    res = ctx.cached(scene.name, lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir, progress=ctx.progress),
+                     key=scene.fingerprint())
     return Run.of(packing_front(res, pk), res)
 
 
@@ -180,8 +183,8 @@ def angular_speed_force(ctx: Context) -> Report:
 def angular_amplitude(ctx: Context) -> Report:
     sz = sizes(FAMILY, ctx.mode)
     v_p0 = sz["impact_speed_m_per_s"]
-    ref = planar_runs.chain_run(_chain, sz["layers"], v_p0, sz["dt_s"], sz["every"], sz["radius_m"],
-                                material(sz["material"]))
+    ref = planar_runs.chain_run(partial(_chain, progress=ctx.progress), sz["layers"], v_p0, sz["dt_s"], sz["every"],
+                                sz["radius_m"], material(sz["material"]))
     f0_window, f0_first = ref.front.amplitude, float(ref.result["contact_force"][0][:, 0].max())
     thetas = list(sz["thetas_amplitude_deg"])
     runs = [oblique(ctx, sz, th) for th in thetas]

@@ -49,7 +49,7 @@ def run_case(ctx: Context, chain: RandomChain):
 
     def run_for(duration: float):
         res = granlammps.run(chain.timed(duration, spc, chain.observers), "chain", store=ctx.out.parent / "cache",
-                             comm=ctx.comm)
+                             comm=ctx.comm, progress=ctx.progress)
         res.arrays.update(chain.layout())
         return res
 
@@ -79,7 +79,8 @@ def _results(cases: list[Case]) -> dict:
 
 
 # ------------------------------------------------------------------ solitary
-def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: float | None = None):
+def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: float | None = None,
+                 progress=None):
     """Ordered steel-like chain of ``n`` beads: Result with contact forces, peaks and energies."""
     radius = family_settings("mean_bead")["radius_m"] if radius is None else radius
     mat = type(STEEL)("bead", E, STEEL.nu, STEEL.rho)
@@ -90,12 +91,12 @@ def solitary_run(n: int, velocity: float = 1.0, E: float = STEEL.E, radius: floa
     every = Every(max(1, int(round(sample_s * (E / STEEL.E) ** -0.4 * velocity**-0.2 / scene.dt))))
     obs = (ContactForce(every, contacts=tuple(range(w.first, w.last + 1, 5))), Energy(every), PeakForce(Every(1)))
     scene = replace(scene, observers=obs, name="ordered-chain")
-    return scene, granlammps.run(scene, "chain"), w
+    return scene, granlammps.run(scene, "chain", progress=progress), w
 
 
 @register("chain-solitary")
 def chain_solitary(ctx: Context) -> Report:
-    scene, res, w = solitary_run(family_size(ctx.mode, "chain-solitary")["n_beads"])
+    scene, res, w = solitary_run(family_size(ctx.mode, "chain-solitary")["n_beads"], progress=ctx.progress)
     values = solitary.summary(scene, res, w)
     values["A_rel_diff"] = values["A_simulated"] / values["A_theory"] - 1
     fig, (a1, a2, a3) = new_figure(3, 1, width=5)

@@ -42,8 +42,10 @@ def ordered_chain_scene(mode: str) -> ChainScene:
 def crosscheck_chain(ctx: Context) -> Report:
     scene = ordered_chain_scene(ctx.mode)
     n = scene.n
-    chain = run(scene, "chain")
-    lmp = run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps")
+    # peaks as the largest samples on both engines (LAMMPS samples at the same steps), so that the peak
+    # comparison measures the engines, not the chain engine's reading between samples
+    chain = run(scene, "chain", progress=ctx.progress, hermite=False)
+    lmp = run(scene, "lammps", comm=ctx.comm, workdir=ctx.out / "lammps", progress=ctx.progress)
     w = Window.solitary(n)
     wave = solitary.summary(scene, chain, w)
     peak = slice(w.first, w.last + 1)

@@ -37,6 +37,13 @@ FORCE_NOTE = ("forces in units of K1 R1^1.5 (the heavy-heavy contact force is (u
               "solitary-wave eps do not depend on it")
 
 
+def chain_options(sz: dict) -> dict:
+    """The chain engine's scheme options a sizes table sets (``integrator``, ``refine_events``); the
+    engine's defaults for those it leaves out."""
+    opts = {"integrator": sz.get("integrator"), "refine": sz.get("refine_events")}
+    return {k: v for k, v in opts.items() if v is not None}
+
+
 def eps_grid(sz: dict) -> np.ndarray:
     """The scan's eps: the union of the ``eps_ranges`` [first, last, step] of the sizes file."""
     parts = [np.arange(a, b + 0.5 * h, h) for a, b, h in sz["eps_ranges"]]
@@ -76,7 +83,7 @@ class Scanner:
             batch = Batch([self.scene(e, duration, dt) for e in eps], name="dimer-scan")
             self.chains += len(eps)
             self.bead_steps += len(eps) * self.sz["n"] * batch.steps
-            return run(batch, "chain")
+            return run(batch, "chain", progress=self.ctx.progress, **chain_options(self.sz))
 
         def needed(res: Result, duration: float):
             F, T = res["peak_contact_force"], res["peak_contact_force_time"]
@@ -184,7 +191,7 @@ def dimer_spsw_energy(ctx: Context) -> Report:
     (eps,), (loss,), _ = refine_minima(scan.loss, [tuple(sz["sw6_bracket"])], sz["refine_tol"], sz["refine_points"])
     obs = (Snapshot(Every(sz["snapshot_every"])), Energy(Every(sz["snapshot_every"])))
     scene = dimer_scene(eps, sz["alpha"], sz["n"], sz["v0"], sz["duration_guess"], observers=obs, name="dimer-spsw")
-    res = ctx.cached("dimer-spsw", lambda: run(scene, "chain"), key=scene.fingerprint())
+    res = ctx.cached("dimer-spsw", lambda: run(scene, "chain", progress=ctx.progress), key=scene.fingerprint())
     u, v = np.asarray(res["u_history"][0]), np.asarray(res["v_history"][0])
     ke, pe = pulse_energies(u, v, scene.masses, scene.stiffness, scene.stiffness2)
     front = np.argmax(np.maximum(u[:, :-1] - u[:, 1:], 0.0), axis=1)  # the pulse's most compressed contact
@@ -338,7 +345,8 @@ def dimer_sw_profiles(ctx: Context) -> Report:
         label = f"SW{first + j + 1}"
         obs = (ParticleVelocity(Every(5), particles=(bead, bead + 1)),)
         scene = dimer_scene(float(e), sz["alpha"], sz["n"], sz["v0"], sz["duration_guess"], observers=obs)
-        res = ctx.cached(f"dimer-profile-{label}", lambda s=scene: run(s, "chain"), key=scene.fingerprint())
+        res = ctx.cached(f"dimer-profile-{label}", lambda s=scene: run(s, "chain", progress=ctx.progress),
+                       key=scene.fingerprint())
         t, v = np.asarray(res["time"]), np.asarray(res["velocity"][0]) / sz["v0"]
         peak = int(np.argmax(v[:, 0]))
         window = slice(max(0, peak - 300), peak + 300)
@@ -435,9 +443,10 @@ def dimer_lammps_confirm(ctx: Context) -> Report:
         scene = PackingScene.timed(pk, Impact("planar", sz["impact_speed_m_per_s"]), sz["duration_s"],
                                    observers=obs, materials=(STEEL, light), name=f"dimer-confirm-{name}")
         lmp = ctx.cached(f"dimer-confirm-{name}-lammps", lambda s=scene: run(s, "lammps", comm=ctx.comm,
-                                                                             workdir=ctx.out / name),
+                                                                             workdir=ctx.out / name,
+                                                                             progress=ctx.progress),
                          key=scene.fingerprint())
-        chain = run(scene, "chain")
+        chain = run(scene, "chain", progress=ctx.progress)
         v_l = np.asarray(lmp["layer_velocity"][0] @ pk.propagation)
         v_c = np.asarray(chain["velocity"][0])
         peak_l, peak_c = v_l.max(axis=0), v_c.max(axis=0)

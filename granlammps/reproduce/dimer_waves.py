@@ -32,7 +32,7 @@ def dimer_sw_example(ctx: Context) -> Report:
     beads = tuple(sz["beads"])
     obs = (ParticleVelocity(Every(10), particles=beads), Energy(Every(10)))
     scene = dimer_scene(sz["eps"], sz["alpha"], sz["n"], sz["v0"], sz["duration"], observers=obs)
-    res = run(scene, "chain")
+    res = run(scene, "chain", progress=ctx.progress)
     v = np.asarray(res["velocity"][0])
     t = np.asarray(res["time"])
     values = {"eps": sz["eps"], "alpha": sz["alpha"], "beads": list(beads), "energy_rel_drift": energy_drift(res),
@@ -94,7 +94,7 @@ def _long_run(ctx: Context, sz: dict, eps: float, contacts: tuple, end: int):
 
     def run_for(duration: float):
         return run(dimer_scene(eps, sz["alpha"], sz["n"], sz["v0"], duration, observers=obs,
-                               name=f"dimer-long-eps{eps:g}"), "chain")
+                               name=f"dimer-long-eps{eps:g}"), "chain", progress=ctx.progress)
 
     def needed(res, duration: float):
         F, T = res["peak_contact_force"][0], res["peak_contact_force_time"][0]

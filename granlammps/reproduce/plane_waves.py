@@ -15,6 +15,8 @@ layer pair of the fit window.  Sizes: ``inputs/plane-waves.toml``.
 """
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from granlammps import run
@@ -33,31 +35,32 @@ PACKINGS = {"hex2d": hexagonal_2d, "fcc": fcc, "hcp": hcp, "bcc": bcc}
 FAMILY = "plane-waves"
 
 
-def _chain(scene):
-    return run(scene, "chain")
+def _chain(scene, progress=None):
+    return run(scene, "chain", progress=progress)
 
 
-def chain_run(sz: dict, speed: float) -> Run:
+def chain_run(sz: dict, speed: float, progress=None) -> Run:
     """The 1D chain of ``sz["layers"]`` spheres struck at ``speed`` [m/s], run by the duration rule."""
-    return planar_runs.chain_run(_chain, sz["layers"], speed, sz["dt_s"], sz["every"], sz["radius_m"],
-                                 material(sz["material"]))
+    return planar_runs.chain_run(partial(_chain, progress=progress), sz["layers"], speed, sz["dt_s"], sz["every"],
+                                 sz["radius_m"], material(sz["material"]))
 
 
 def packing_run(ctx: Context, sz: dict, name: str, packing, speed: float) -> Run:
     """LAMMPS run (checkpointed) of a normal impact on ``packing``, as long as the duration rule says
     (its equivalent layer chain on the chain engine first)."""
     dt, every, r, mat = sz["dt_s"], sz["every"], sz["radius_m"], material(sz["material"])
-    duration = equivalent_duration(_chain, packing, speed, dt, every, r, mat)
+    duration = equivalent_duration(partial(_chain, progress=ctx.progress), packing, speed, dt, every, r, mat)
     scene = impact_scene(packing, speed, 90.0, duration, dt, every, name=name, mat=mat)
     workdir = ctx.out / f"lammps-{name}-{speed:g}-90"
-    res = ctx.cached(scene.name, lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir), key=scene.fingerprint())
+    res = ctx.cached(scene.name, lambda: run(scene, "lammps", comm=ctx.comm, workdir=workdir, progress=ctx.progress),
+                     key=scene.fingerprint())
     return Run.of(packing_front(res, packing), res)
 
 
 def sweep(ctx: Context, sz: dict) -> dict:
     """All runs of the normal-impact study: {packing: {"runs": [Run], "n_c", "h_bar"}}."""
     speeds = sz["speeds_m_per_s"]
-    out = {"chain": {"n_c": 1, "h_bar": 1.0, "runs": [chain_run(sz, v) for v in speeds]}}
+    out = {"chain": {"n_c": 1, "h_bar": 1.0, "runs": [chain_run(sz, v, ctx.progress) for v in speeds]}}
     for name, make in PACKINGS.items():
         pk = make(sz["layers"], R=sz["radius_m"])
         g = layer_geometry(pk)

@@ -59,7 +59,7 @@ def ensemble_result(ctx: Context, eps: float) -> tuple[object, Result]:
     ens = point_impact_ensemble(ctx.mode, eps, sq2d_observers(ctx.mode), seed=ctx.seed,
                                 realizations=ctx.realizations_of(eps))
     res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=runs_folder(ctx.out.parent, eps),
-              group_size=ctx.group_size)
+              group_size=ctx.group_size, progress=ctx.progress)
     return ens, res
 
 

@@ -43,7 +43,7 @@ def _run(ctx: Context, eps: float, realizations):
     :func:`map_folder`."""
     ens = point_impact_ensemble(ctx.mode, eps, sq2d_observers(ctx.mode), seed=ctx.seed, realizations=realizations)
     res = run(ens, "lammps", comm=ctx.comm, store=ctx.out.parent / "cache", workdir=map_folder(ctx, eps),
-              group_size=ctx.group_size)
+              group_size=ctx.group_size, progress=ctx.progress)
     return ens, res
 
 

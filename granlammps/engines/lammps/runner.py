@@ -318,37 +318,71 @@ def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdi
 
 
 def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:
-    """Run in chunks between observation steps; return the observers' arrays."""
+    """Run in chunks between observation steps (and, with a progress bar, at most :data:`BAR_UPDATES`
+    chunks more, between which nothing is observed); return the observers' arrays."""
     observer = _Observer(lmp, comm, p, observers, dt, steps)
     events = event_steps(steps, observers, dt)
     lmp.command("run 0 post no")
     observer.observe(0)
-    bar = _progress(steps, progress, comm)
-    chunked = len(events) > 2
+    bar = _progress(steps, dt, progress, comm)
+    stride = None if bar is None or bar.disable else max(1, -(-steps // BAR_UPDATES))  # a bar not shown: no chunks
+    chunked = len(events) > 2 or (stride is not None and stride < steps)
     if chunked:  # each `run` would log its thermo header and lines: megabytes for long runs
         lmp.command("log none")
-    done = 0
+    done = runs = 0
     for step in events[1:]:
-        lmp.command(f"run {step - done} pre no post no")
-        done = step
+        stops = [step] if stride is None else [*range(done - done % stride + stride, step, stride), step]
+        for stop in stops:
+            lmp.command(f"run {stop - done} pre no post no")
+            done, runs = stop, runs + 1
+            if bar is not None:
+                bar.update(done - bar.n)
         observer.observe(step)
-        if bar is not None:
-            bar.update(step - bar.n)
     if chunked:
         lmp.command("log log.lammps append")
-        lmp.command(f'print "granlammps: ran {steps} steps in {len(events) - 1} chunks between observations '
-                    f'(their per-run output is not logged)"')
+        lmp.command(f'print "granlammps: ran {steps} steps in {runs} chunks (between observations, and for the '
+                    f'progress bar) (their per-run output is not logged)"')
     if bar is not None:
         bar.close()
     return observer.arrays()
 
 
-def _progress(steps, progress, comm):
+#: progress bar: at most this many updates per run
+BAR_UPDATES = 200
+
+
+def _progress(steps, dt, progress, comm):
+    """A bar on rank 0 (auto: only on a terminal, only from 5e4 steps): steps, simulated time, ETA."""
     if comm.rank != 0 or progress is False or (progress is None and steps < 50_000):
         return None
+    return sim_time_bar(steps, dt, "LAMMPS", progress)
+
+
+def sim_time_bar(steps: int, dt: float, desc: str, progress):
+    """A tqdm bar over ``steps`` steps of ``dt`` [s] that shows, besides steps and ETA, the simulated time
+    reached ("t = 1.25 ms of 2.5 ms"); ``progress`` None: shown on a terminal only, True: always."""
     from tqdm import tqdm
 
-    return tqdm(total=steps, unit="step", desc="LAMMPS", disable=None if progress is None else False)
+    def label(step):
+        return f"t = {_si_time(step * dt)} of {_si_time(steps * dt)}"
+
+    class SimTimeBar(tqdm):
+        def update(self, n=1):
+            self.set_postfix_str(label(min(self.n + n, steps)), refresh=False)
+            return super().update(n)
+
+    return SimTimeBar(total=steps, unit="step", unit_scale=True, desc=desc, disable=None if progress is None else False,
+                      postfix=label(0),
+                      bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} steps{postfix} "
+                                 "[{elapsed}<{remaining}, {rate_fmt}]")
+
+
+def _si_time(t: float) -> str:
+    """A time [s] with an SI prefix, 3 significant digits: "1.25 ms"."""
+    for scale, unit in ((1.0, "s"), (1e-3, "ms"), (1e-6, "µs"), (1e-9, "ns")):
+        if abs(t) >= scale:
+            return f"{t / scale:.3g} {unit}"
+    return f"{t / 1e-12:.3g} ps" if t else "0 s"
 
 
 @contextlib.contextmanager
