@@ -5,8 +5,9 @@
 At alpha = 0.6436 on the quick scan range (eps 0.12 .. 0.9, SW6 .. SW8, 320-bead chain), the solitary
 waves are located with dt = f x the shortest contact time for f = 0.02, 0.01 (the default), 0.005, and
 with grid steps 0.03 and 0.015 (f = 0.01), each refined to 1e-5 in eps; the JSON gives every SW eps
-and its change against the finest run, and the chains integrated.  Goal: each SW eps converged to
-1e-4 at the default step.
+and its change against the reference (bm6 with event refinement at f = 0.005), the chains integrated;
+the same for bm6 with event refinement at f = 0.04, 0.02, 0.01.  Goal: each SW eps converged to 1e-4 at
+the default step.
 """
 from __future__ import annotations
 
@@ -17,20 +18,21 @@ import time
 from pathlib import Path
 
 
-def _sw(fraction: float, step: float, work: Path) -> dict:
+def _sw(fraction: float, step: float, work: Path, integrator: str = "rk4", refine: bool = False) -> dict:
     from granlammps.reproduce import Context
     from granlammps.reproduce.dimer_scan import Scanner, eps_grid, solitary_waves
     from granlammps.scene.files import sizes
 
     sz = dict(sizes("dimer", "quick", "dimer-eps-scan"), dt_fraction=fraction, refine_tol=1e-5, refine_points=9,
-              eps_ranges=[[0.12, 0.9, step]])
-    ctx = Context(id="bench", mode="quick", seed=0, out=work / f"f{fraction}-h{step}")
+              eps_ranges=[[0.12, 0.9, step]], integrator=integrator, refine_events=refine)
+    ctx = Context(id="bench", mode="quick", seed=0, out=work / f"{integrator}{refine}-f{fraction}-h{step}")
     scan = Scanner(ctx, sz, sz["alpha"])
     t0 = time.perf_counter()
     eps = eps_grid(sz)
     F, _ = scan.amplitudes(eps)
     sw = solitary_waves(scan, eps, F)
-    return {"dt_fraction": fraction, "grid_step": step, "sw_eps": sw["sw_eps"].tolist(),
+    return {"integrator": integrator, "refine_events": refine, "dt_fraction": fraction, "grid_step": step,
+            "sw_eps": sw["sw_eps"].tolist(),
             "max_decay_eps": sw["max_decay_eps"].tolist(), "chains": scan.chains, "bead_steps": scan.bead_steps,
             "wall_s": time.perf_counter() - t0}
 
@@ -40,13 +42,17 @@ def main(argv=None) -> None:
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "out"))
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        runs = [_sw(f, 0.03, Path(tmp)) for f in (0.02, 0.01, 0.005)] + [_sw(0.01, 0.015, Path(tmp))]
-    ref = runs[2]["sw_eps"]
+        # the reference: bm6 with event refinement at the finest step
+        runs = [_sw(0.005, 0.03, Path(tmp), "bm6", True)]
+        runs += [_sw(f, 0.03, Path(tmp), "bm6", True) for f in (0.04, 0.02, 0.01)]
+        runs += [_sw(f, 0.03, Path(tmp)) for f in (0.02, 0.01, 0.005)] + [_sw(0.01, 0.015, Path(tmp))]
+    ref = runs[0]["sw_eps"]
     for r in runs:
         same = len(r["sw_eps"]) == len(ref)
-        r["max_change_vs_finest_dt"] = max(abs(a - b) for a, b in zip(r["sw_eps"], ref)) if same else None
-        print(f"dt fraction {r['dt_fraction']}, grid {r['grid_step']}: SW {['%.5f' % e for e in r['sw_eps']]}, "
-              f"change vs f = 0.005: {r['max_change_vs_finest_dt']}, {r['chains']} chains, {r['wall_s']:.0f} s")
+        r["max_change_vs_reference"] = max(abs(a - b) for a, b in zip(r["sw_eps"], ref)) if same else None
+        print(f"{r['integrator']}{'+refine' if r['refine_events'] else ''} dt fraction {r['dt_fraction']}, grid "
+              f"{r['grid_step']}: SW {['%.5f' % e for e in r['sw_eps']]}, change vs bm6+refine f = 0.005: "
+              f"{r['max_change_vs_reference']}, {r['chains']} chains, {r['wall_s']:.0f} s")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "dimer_convergence.json").write_text(json.dumps({"runs": runs}, indent=1))

@@ -11,7 +11,6 @@ from granlammps.engines.chain.recorder import span_of
 from granlammps.engines.chain.schemes import BM_A1, BM_A2, BM_A3, BM_B1, BM_B2, BM_B3, BM_B4
 from granlammps.engines.chain.solver import integrate
 from granlammps.engines.chain.system import ChainSystem
-from granlammps.errors import ScenarioError
 from granlammps.observe import Energy, Every, PeakForce, PeakKE, Snapshot
 from granlammps.observe.observers import validate_all
 
@@ -81,9 +80,25 @@ def test_refinement_lands_on_a_collision(scheme, gain):
     assert err(True) * gain < err(False)
 
 
-def test_refinement_is_refused_on_the_numpy_reference():
-    with pytest.raises(ScenarioError, match="refine"):
-        _run(_precompressed(), 1e-7, 10, (PeakForce(Every(1)),), kernel="numpy", refine=True)
+@pytest.mark.parametrize("scheme", ["rk4", "rkn4", "bm6", "verlet"])
+@pytest.mark.parametrize("nonlocal_", [False, True])
+def test_refined_compiled_and_numpy_paths_agree_bit_for_bit(scheme, nonlocal_):
+    # three random chains with small gaps (contacts close and open all along): the NumPy reference redoes
+    # the same rows with the same crossings and substeps as the compiled loop
+    rng = np.random.default_rng(5)
+    n = 30
+    v0 = np.zeros((3, n))
+    v0[:, 0] = [1.0, 2.0, 0.5]
+    extra = dict(k2=np.full((3, n - 2), 0.3 * K), delta0_2=-2e-6) if nonlocal_ else {}
+    s = ChainSystem(masses=M * (1 + 0.6 * rng.uniform(-1, 1, (3, n))), k=K * (1 + 0.2 * rng.uniform(-1, 1, (3, n - 1))),
+                    delta0=-rng.uniform(0, 2e-7, (3, n - 1)), v0=v0, **extra)
+    obs = (Snapshot(Every(37)), PeakForce(Every(2)), PeakKE(Every(2)), Energy(Every(50)))
+    stats_c, stats_n = {}, {}
+    fast = _run(s, 2e-7, 700, obs, integrator=scheme, refine=True, stats=stats_c)
+    ref = _run(s, 2e-7, 700, obs, integrator=scheme, refine=True, kernel="numpy", stats=stats_n)
+    assert stats_c == stats_n and stats_c["steps_redone"] > 20, stats_c
+    for key in fast:
+        assert np.array_equal(fast[key], ref[key]), key
 
 
 def test_hermite_interpolants_are_exact_on_their_polynomials():
