@@ -62,8 +62,6 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
         from granlammps.engines.chain import kernels
 
         kernel = "numba" if kernels.AVAILABLE else "numpy"
-    require(not refine or kernel == "numba", "refine", "with kernel numba (the NumPy reference has no event "
-            "refinement)", kernel)
     rec = Recorder(system, dt, steps, observers, hermite=hermite)
     u = np.zeros(system.shape)
     v = system.v0.copy()
@@ -72,8 +70,13 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
     if kernel == "numba":
         _compiled(system, dt, steps, integrator, rec, u, v, bar, refine, counters)
     else:
+        from granlammps.engines.chain import events, reference_loops
+
         forces = reference.Forces(system)
-        reference.LOOPS[integrator](dt, steps, rec, forces, u, v, bar)
+        ev = (events.CAP, events.GRADE_M, float(events.GRADE_G), _event_tol(system, dt)) if refine else None
+        st = reference_loops.loop(integrator, dt, steps, rec, forces, u, v, bar, ev)
+        if st is not None:
+            counters[:] = st
         forces(u)
         rec.observe(steps, u, v, forces)
     if bar is not None:
@@ -97,8 +100,7 @@ def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: 
     forces = reference.CompiledForces(s)
     common = (s.masses, forces.inv_m, s.k, s.delta0, forces.has2, forces.k2, forces.d02, s.end_load, float(dt))
     pk, hist = rec.kernel_args()
-    v_scale = float(np.max(np.abs(s.v0))) if np.any(s.v0) else 1.0
-    ev = (bool(refine), events.CAP, events.GRADE_M, float(events.GRADE_G), events.TOL_REL * float(dt) * v_scale)
+    ev = (bool(refine), events.CAP, events.GRADE_M, float(events.GRADE_G), _event_tol(s, dt))
     red = rec.reduction_steps()
     parts = [red, [0, steps]] + ([np.arange(0, steps, _CHUNK)] if bar is not None else [])
     cuts = np.unique(np.concatenate(parts).astype(np.int64))
@@ -115,6 +117,15 @@ def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: 
     if red.size and red[-1] == steps:
         forces(u)
         rec.reduce(steps, u, v, forces)
+
+
+def _event_tol(system: ChainSystem, dt: float) -> float:
+    """The overlap change [m] in one step below which a contact's change of state is no event
+    (``events.TOL_REL`` x dt x the largest initial speed)."""
+    from granlammps.engines.chain import events
+
+    v_scale = float(np.max(np.abs(system.v0))) if np.any(system.v0) else 1.0
+    return events.TOL_REL * float(dt) * v_scale
 
 
 def _progress(steps: int, progress, integrator: str):
