@@ -172,3 +172,107 @@ def test_second_neighbour_peaks_need_second_neighbour_contacts():
         integrate(system, DT, 10, obs)
     with pytest.raises(ScenarioError, match=r"observe.peak_contact_force.contacts.*\[0, 37\]"):
         validate_all((PeakContactForce(Every(1), contacts=(38,), neighbour=2),), span_of(system, DT, 10))
+
+
+# --- the exact-geometry law (issue 15): a packing's layer chain, both paths bit for bit -------------------
+
+def _exact_batch(name: str) -> ChainSystem:
+    """The exact-geometry layer chain of bundled scene ``name`` (quick) as a batch of two, struck at 1 and 0.4 m/s."""
+    from granlammps.engines.chain.system import system_of
+    from granlammps.scene.files import bundled_scene
+
+    s = system_of(bundled_scene(f"{name}.quick"), law="exact")
+    rep = {f: None if getattr(s, f) is None else np.repeat(getattr(s, f), 2, axis=0)
+           for f in ("masses", "k", "k2", "ell", "h", "D", "ell2", "h2", "D2")}
+    v0 = np.repeat(s.v0, 2, axis=0) * np.array([[1.0], [0.4]])
+    return ChainSystem(delta0=0.0, v0=v0, delta0_2=None if s.k2 is None else 0.0, **rep)
+
+
+def _exact_observers(system: ChainSystem, every: int = 7, peak: int = 3) -> tuple:
+    n = system.shape[1]
+    second = (PeakContactForce(Every(peak), contacts=(1, 8, n - 3), neighbour=2),) if system.k2 is not None else \
+        (PeakContactForce(Every(peak), contacts=(1, 8, n - 2)),)
+    return (ParticleVelocity(Every(every), particles=(0, 5, n - 1)), ContactForce(Every(every), contacts=(1, 8, n - 2)),
+            Energy(Every(every)), Snapshot(Every(every)), PeakForce(Every(peak)), PeakKE(Every(peak))) + second
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "rkn4", "bm6", "verlet"])
+@pytest.mark.parametrize("name", ["plane-equivalence-bcc", "dimer-equivalence"])
+def test_exact_law_compiled_and_numpy_paths_agree_bit_for_bit(integrator, name):
+    # BCC (local contacts at 55 degrees) and the dimer (45-degree heavy-light contacts, in-line second neighbours)
+    system = _exact_batch(name)
+    out = _both(system, 1500, _exact_observers(system), integrator)
+    assert system.law == "exact" and np.max(out["peak_force"]) > 1.0 and np.max(out["peak_contact_force"]) > 1.0
+    # energy: (2/5) n_k delta^{5/2} + KE is conserved to the scheme's error at dt = 1e-7 s
+    # (measured 7e-9 bm6, 3e-8 .. 6e-8 rk4/rkn4, 8e-6 .. 1.2e-5 verlet)
+    e = out["ke"] + out["pe"]
+    assert np.max(np.abs(e / e[:, :1] - 1)) < (1e-4 if integrator == "verlet" else 1e-6)
+
+
+@pytest.mark.parametrize("name", ["plane-equivalence-bcc", "dimer-equivalence"])
+def test_exact_law_compiled_forces_equal_numpy_forces(name):
+    system = _exact_batch(name)
+    # the reference state touches exactly (D = sqrt(ell^2 + h^2) as the kernels compute it): no force at rest
+    assert not np.any(Forces(system)(np.zeros(system.shape)))
+    rng = np.random.default_rng(3)
+    u = np.cumsum(rng.uniform(-1e-6, 3e-6, system.shape), axis=1)[:, ::-1].copy()  # most contacts compressed
+    a, b = Forces(system), CompiledForces(system)
+    assert np.array_equal(a(u), b(u))
+    names = ("d", "f", "d2", "f2") if system.k2 is not None else ("d", "f")
+    for name_ in names:
+        assert np.array_equal(getattr(a, name_), getattr(b, name_)), name_
+    assert np.count_nonzero(a.f) > a.f.size // 2 and np.array_equal(a.potential(u), b.potential(u))
+    # d is the overlap D - sqrt(ell^2 + (h - du)^2), f its axial part: f = n_k d^{3/2} cos, cos = (h - du) / r
+    du = u[:, :-1] - u[:, 1:]
+    cos = (system.h - du) / np.sqrt(system.ell**2 + (system.h - du) ** 2)
+    np.testing.assert_allclose(a.f, system.k * a.d**1.5 * cos, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(a.potential(u), 0.4 * np.sum(system.k * a.d**2.5, axis=1)
+                               + (0.4 * np.sum(system.k2 * a.d2**2.5, axis=1) if system.k2 is not None else 0),
+                               rtol=1e-13)
+
+
+def _hertz_and_in_line_exact(n: int = 40):
+    """One random chain (no gaps) under the Hertz law and as the exact law with ell = 0, h = D = 2R."""
+    base = _batch(True, False, n)
+    hertz = ChainSystem(masses=base.masses, k=base.k, delta0=0.0, v0=base.v0, k2=base.k2, delta0_2=0.0)
+    exact = ChainSystem(masses=base.masses, k=base.k, delta0=0.0, v0=base.v0, k2=base.k2, delta0_2=0.0,
+                        ell=0.0, h=1e-2, D=1e-2, ell2=0.0, h2=2e-2, D2=2e-2)
+    return hertz, exact
+
+
+@pytest.mark.parametrize("refine", [False, True])
+def test_in_line_exact_law_is_the_hertz_law_to_round_off(refine):
+    # ell = 0: delta = h - (h - du) = du up to the rounding of h - du (ulp(h) ~ 2e-18 m against du ~ 1e-6 m),
+    # and the axial cosine is 1: the same trajectory, event refinement and peaks between samples included
+    hertz, exact = _hertz_and_in_line_exact()
+    obs = validate_all((ParticleVelocity(Every(5), particles=(0, 10, 39)), PeakForce(Every(1))),
+                       span_of(hertz, DT, 1000))
+    a = integrate(hertz, DT, 1000, obs, refine=refine)
+    b = integrate(exact, DT, 1000, obs, refine=refine)
+    assert np.max(a["peak_force"]) > 1.0
+    # measured 4e-15 (velocity, relative to its largest), 1e-13 (peak forces, relative to the largest)
+    assert np.max(np.abs(a["velocity"] - b["velocity"])) / np.max(np.abs(a["velocity"])) < 5e-14
+    np.testing.assert_allclose(b["peak_force"], a["peak_force"], rtol=0, atol=1e-12 * np.max(a["peak_force"]))
+
+
+def test_exact_law_arrays_are_checked():
+    hertz, _ = _hertz_and_in_line_exact()
+    with pytest.raises(ScenarioError, match="chain.delta0"):
+        ChainSystem(masses=hertz.masses, k=hertz.k, delta0=1e-7, v0=hertz.v0, ell=0.0, h=1e-2, D=1e-2)
+    with pytest.raises(ScenarioError, match="chain.h"):
+        ChainSystem(masses=hertz.masses, k=hertz.k, delta0=0.0, v0=hertz.v0, ell=0.0, h=0.0, D=1e-2)
+    with pytest.raises(ScenarioError, match="chain.ell2"):
+        ChainSystem(masses=hertz.masses, k=hertz.k, delta0=0.0, v0=hertz.v0, k2=hertz.k2, ell=0.0, h=1e-2, D=1e-2)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
+def test_exact_law_refinement_compiled_and_numpy_agree_bit_for_bit(integrator):
+    # events._scan_exact and reference_loops._overlaps: same crossings, same graded substeps
+    system = _exact_batch("dimer-equivalence")
+    st_ref, st_fast = {}, {}
+    obs = validate_all(_exact_observers(system), span_of(system, DT, 800))
+    ref = integrate(system, DT, 800, obs, integrator=integrator, kernel="numpy", refine=True, stats=st_ref)
+    fast = integrate(system, DT, 800, obs, integrator=integrator, kernel="numba", refine=True, stats=st_fast)
+    assert st_ref == st_fast and st_fast["steps_redone"] >= 1  # measured 25 steps redone
+    for key in ref:
+        assert np.array_equal(ref[key], fast[key]), key

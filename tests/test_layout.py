@@ -11,9 +11,7 @@ UPSTREAM = ("physics", "build", "scene", "observe")
 PUBLIC = {"granlammps.engines": {"run", "ENGINES", "world"},
           # the FEM's building blocks: the verification reproductions assemble meshes and bars themselves
           "granlammps.engines.fem": {"assembly", "bars", "mesh", "modes", "newmark", "q4", "qm6"},
-          "granlammps.engines.lammps.runner": {"load_lammps"},  # `granlammps info` asks LAMMPS itself
-          # until the chain engine takes the exact-geometry law itself (issue 15): the reproduction's own loop
-          "granlammps.engines.chain.geometry": {"ExactLaw", "accel_exact"}}
+          "granlammps.engines.lammps.runner": {"load_lammps"}}  # `granlammps info` asks LAMMPS itself
 
 
 def _imports(path: Path):

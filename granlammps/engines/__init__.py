@@ -30,7 +30,7 @@ ENGINES = ("chain", "lammps", "fem")
 
 def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None, store=None,
         integrator: str = "rk4", kernel: str = "auto", group_size: int | None = None,
-        solver: str = "schur", refine: bool = False, hermite: bool = True) -> Result:
+        solver: str = "schur", refine: bool = False, hermite: bool = True, law: str = "hertz") -> Result:
     """Run ``target`` (a ChainScene, a PackingScene, an Ensemble or a Batch of chain scenes, or a BeamScene
     on "fem") on ``engine``.
 
@@ -40,13 +40,17 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     store: folder of finished ensemble members (written as they finish, reused on a rerun).
     integrator, kernel: chain engine only ("rk4" | "rkn4" | "bm6" | "verlet"; "auto" | "numba" | "numpy");
     refine: chain engine only, contact-event refinement; hermite: chain engine only, peaks read between
-    samples (True) or the largest sample (:mod:`granlammps.engines.chain.solver`).
+    samples (True) or the largest sample (:mod:`granlammps.engines.chain.solver`); law: chain engine only,
+    the contact law: "hertz", or "exact" for a PackingScene's exact-geometry layer chain
+    (:mod:`granlammps.engines.chain.system`).
     group_size: LAMMPS ensembles only: split ``comm`` into groups of this many ranks (``comm.Split``),
     each running its share of the members at the same time (default: one group of every rank).
     solver: fem engine only: "schur" (one factorisation, Newton on the bar dofs) or "full" (refactorise
     every Newton iteration, the baseline).
     """
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
+    require(law == "hertz" or engine == "chain", "law", "hertz unless engine is chain (the chain engine's option)",
+            law)
     if isinstance(target, BeamScene) or engine == "fem":
         require(engine == "fem", "engine", "fem for a BeamScene (chain and lammps run chains and packings)", engine)
         require(integrator == "rk4" and kernel == "auto", "integrator",
@@ -56,7 +60,7 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
         return run_fem(target, solver=solver)
     if engine == "lammps":
         require(integrator == "rk4" or integrator == "verlet", "integrator", "rk4 or verlet", integrator)
-    kernel = {"kernel": kernel, "refine": refine, "hermite": hermite}  # the chain engine's options
+    kernel = {"kernel": kernel, "refine": refine, "hermite": hermite, "law": law}  # the chain engine's options
     if isinstance(target, Batch):
         require(engine == "chain", "engine", "chain for a Batch (members integrated together)", engine)
     if isinstance(target, Ensemble):

@@ -8,7 +8,7 @@ from __future__ import annotations
 import time
 
 from granlammps.engines.chain.recorder import span_of
-from granlammps.engines.chain.system import observers_of, system_of
+from granlammps.engines.chain.system import LAWS, observers_of, system_of
 from granlammps.errors import require
 from granlammps.observe.observers import check_supported, units, validate_all
 from granlammps.results import Result, provenance
@@ -18,14 +18,16 @@ INTEGRATORS = {"rk4": "classical RK4", "rkn4": "Runge-Kutta-Nystrom 4 (3 stages)
 
 
 def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: str = "rk4", kernel: str = "auto",
-              progress=None, refine: bool = False, hermite: bool = True, **extra) -> Result:
+              progress=None, refine: bool = False, hermite: bool = True, law: str = "hertz", **extra) -> Result:
     """Integrate realizations ``start`` .. ``start+count-1`` of ``scene`` as one batch; ``extra`` goes
     into the provenance.  ``refine``: contact-event refinement; ``hermite``: peaks between samples
-    (:mod:`granlammps.engines.chain.solver`)."""
+    (:mod:`granlammps.engines.chain.solver`); ``law``: "hertz", or "exact" for a packing's exact-geometry
+    layer chain (:mod:`granlammps.engines.chain.system`)."""
     from granlammps.engines.chain.solver import SUPPORTED, integrate
 
     require(integrator in INTEGRATORS, "integrator", f"one of {sorted(INTEGRATORS)}", integrator)
-    system = system_of(scene, count, start)
+    require(law in LAWS, "law", f"one of {LAWS}", law)
+    system = system_of(scene, count, start, law=law)
     span = span_of(system, scene.dt, scene.steps)
     observers = validate_all(observers_of(scene), span)
     check_supported(observers, "chain", SUPPORTED)
@@ -36,6 +38,6 @@ def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: st
     wall = time.perf_counter() - t0
     events = {"event_refinement": stats} if refine else {}
     prov = provenance("chain", scene.dt, scene.steps, wall, seed=scene.seed, integrator=INTEGRATORS[integrator],
-                      batch=system.shape[0], beads=system.shape[1], peaks="hermite" if hermite else "samples",
+                      batch=system.shape[0], beads=system.shape[1], law=law, peaks="hermite" if hermite else "samples",
                       **events, **extra)
     return Result(engine="chain", scene=scene.name, arrays=arrays, provenance=prov, units=units(observers))

@@ -13,12 +13,14 @@ geometrically towards it, sizes L ((j/M)^g - ((j-1)/M)^g) with g = ``GRADE_G``;
 others by one substep.  The first step after the impact is graded this way too
 (contact 0 closes at t = 0).  Steps with more than ``cap`` crossings are not
 redone (a coarse step in a chattering region cannot trigger thousands of substeps);
-their number is reported.  Units: the step h [s]; overlaps [m].
+their number is reported.  Under the exact-geometry law (kernels_base) the state is
+that of its overlap D - sqrt(ell^2 + (h - du)^2) (with ell = 0 the Hertz overlap du).
+Units: the step h [s]; overlaps [m].
 """
 from __future__ import annotations
 
 from granlammps.engines.chain.hermite import cubic
-from granlammps.engines.chain.kernels_base import accel, njit
+from granlammps.engines.chain.kernels_base import accel, exact_overlap, njit
 from granlammps.engines.chain.schemes import step
 
 #: substeps per graded interval, and their grading exponent (measured choice: benchmarks/README.md)
@@ -63,6 +65,23 @@ def _scan(o, d0, save, ub, vb, h, th, kind, count, cap, tol):
 
 
 @njit(cache=True, nogil=True)
+def _scan_exact(o, ell, hc, D, save, ub, vb, h, th, kind, count, cap, tol):
+    """:func:`_scan` under the exact-geometry law: the state is delta > 0, delta = D - sqrt(ell^2 + (hc - du)^2)
+    (kernels_base.exact_overlap), located on the cubic Hermite of delta with delta' = (a / r) du'."""
+    n = ub.shape[0]
+    u0, v0 = save[0], save[1]
+    for c in range(n - o):
+        d_s, g_s = exact_overlap(u0[c] - u0[c + o], ell[c], hc[c], D[c])
+        d_e, g_e = exact_overlap(ub[c] - ub[c + o], ell[c], hc[c], D[c])
+        if (d_s > 0.0) != (d_e > 0.0) and abs(d_e - d_s) > tol:
+            if count < cap:
+                th[count] = _crossing(d_s, h * g_s * (v0[c] - v0[c + o]), d_e, h * g_e * (vb[c] - vb[c + o]))
+                kind[count] = 1 if d_e > 0.0 else -1
+            count += 1
+    return count
+
+
+@njit(cache=True, nogil=True)
 def _substeps(scheme, fsal, ub, vb, acc, hs, P, f, f2, w):
     """One substep of size hs [s] (acc = a(ub) on entry; for the next substep on return)."""
     step(scheme, ub, vb, acc, hs, P, f, f2, w)
@@ -100,16 +119,22 @@ def refined_step(scheme, fsal, ub, vb, acc, h, P, f, f2, w, save, th, kind, cap,
     new state out).  save: (3, n) work; th, kind: (cap,) work; stats: counters (REDONE, SUBSTEPS, CAPPED).
     tol [m]: crossings whose overlap changes by less in the step are not events (ahead of a pulse the
     overlaps are ~1e-30 m and flip sign with round-off; their forces are nil)."""
-    k, d0, has2, k2, d02, load, inv_m = P
+    d0, has2, d02 = P[1], P[2], P[4]
     n = ub.shape[0]
     for i in range(n):
         save[0, i] = ub[i]
         save[1, i] = vb[i]
         save[2, i] = acc[i]
     step(scheme, ub, vb, acc, h, P, f, f2, w)
-    count = _scan(1, d0, save, ub, vb, h, th, kind, 0, cap, tol)
-    if has2:
-        count = _scan(2, d02, save, ub, vb, h, th, kind, count, cap, tol)
+    if P[7]:  # exact-geometry law (None for Hertz: folded away at compile time, kernels_base)
+        G = P[8]
+        count = _scan_exact(1, G[0], G[1], G[2], save, ub, vb, h, th, kind, 0, cap, tol)
+        if has2:
+            count = _scan_exact(2, G[3], G[4], G[5], save, ub, vb, h, th, kind, count, cap, tol)
+    else:
+        count = _scan(1, d0, save, ub, vb, h, th, kind, 0, cap, tol)
+        if has2:
+            count = _scan(2, d02, save, ub, vb, h, th, kind, count, cap, tol)
     if count == 0:
         return
     if count > cap:

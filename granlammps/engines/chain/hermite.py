@@ -9,7 +9,8 @@ already has at both interval ends:
 
 * a contact's overlap delta (c, c + o): quintic from delta, delta' and delta''
   (differences of u, v and a of its two beads) -> error O(H^6);
-  force k delta_+^{3/2};
+  force k delta_+^{3/2}; under the exact-geometry law the relative displacement du
+  is interpolated so and the force is the law's axial force of it (kernels_base);
 * the total compressive force on a bead (2.3): the sum of its contacts' forces,
   each from its own interpolated overlap;
 * a bead's kinetic energy m v^2 / 2: cubic in v from v and v' = a -> O(H^4).
@@ -24,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from granlammps.engines.chain.kernels_base import njit
+from granlammps.engines.chain.kernels_base import exact_force, njit
 
 #: kinds of refined peak: total force on a bead, kinetic energy of a bead, force of a contact (c, c+1), (c, c+2)
 TOTAL, KE, CONTACT, CONTACT2 = 0, 1, 2, 3
@@ -59,35 +60,51 @@ def cubic(y0, p0, y1, p1, H, t):
 
 
 @njit(cache=True, nogil=True)
-def _contact_force(c, o, kc, d0c, t, s0, s1, H, ru, rv, ra):
-    """Force [N] of contact (c, c + o) at fraction t of the interval between ring slots s0 and s1."""
+def _contact_force(c, o, P, t, s0, s1, H, ru, rv, ra):
+    """Force [N] of contact (c, c + o) at fraction t of the interval between ring slots s0 and s1
+    (Hertz law: from the interpolated overlap; exact law: the axial force of the interpolated du)."""
+    if P[7]:
+        return _exact_contact_force(c, o, P, t, s0, s1, H, ru, rv, ra)
+    k, d0, k2, d02 = P[0], P[1], P[3], P[4]
+    kc, d0c = (k[c], d0[c]) if o == 1 else (k2[c], d02[c])
     d = quintic(ru[s0, c] - ru[s0, c + o] + d0c, rv[s0, c] - rv[s0, c + o], ra[s0, c] - ra[s0, c + o],
                 ru[s1, c] - ru[s1, c + o] + d0c, rv[s1, c] - rv[s1, c + o], ra[s1, c] - ra[s1, c + o], H, t)
     return math.sqrt(d) * d * kc if d > 0.0 else 0.0
 
 
 @njit(cache=True, nogil=True)
+def _exact_contact_force(c, o, P, t, s0, s1, H, ru, rv, ra):
+    """:func:`_contact_force` under the exact-geometry law: the axial force of the interpolated du."""
+    k, k2, G = P[0], P[3], P[8]
+    du = quintic(ru[s0, c] - ru[s0, c + o], rv[s0, c] - rv[s0, c + o], ra[s0, c] - ra[s0, c + o],
+                 ru[s1, c] - ru[s1, c + o], rv[s1, c] - rv[s1, c + o], ra[s1, c] - ra[s1, c + o], H, t)
+    if o == 1:
+        return exact_force(du, k[c], G[0, c], G[1, c], G[2, c])
+    return exact_force(du, k2[c], G[3, c], G[4, c], G[5, c])
+
+
+@njit(cache=True, nogil=True)
 def value(what, i, t, s0, s1, H, ru, rv, ra, P, m):
     """The interpolated quantity ``what`` of bead or contact i at fraction t between slots s0 and s1."""
-    k, d0, has2, k2, d02, load, inv_m = P
+    has2 = P[2]
     n = ru.shape[1]
     if what == KE:
         v = cubic(rv[s0, i], ra[s0, i], rv[s1, i], ra[s1, i], H, t)
         return 0.5 * m[i] * v * v
     if what == CONTACT:
-        return _contact_force(i, 1, k[i], d0[i], t, s0, s1, H, ru, rv, ra)
+        return _contact_force(i, 1, P, t, s0, s1, H, ru, rv, ra)
     if what == CONTACT2:
-        return _contact_force(i, 2, k2[i], d02[i], t, s0, s1, H, ru, rv, ra)
+        return _contact_force(i, 2, P, t, s0, s1, H, ru, rv, ra)
     total = 0.0
     if i >= 1:
-        total += _contact_force(i - 1, 1, k[i - 1], d0[i - 1], t, s0, s1, H, ru, rv, ra)
+        total += _contact_force(i - 1, 1, P, t, s0, s1, H, ru, rv, ra)
     if i <= n - 2:
-        total += _contact_force(i, 1, k[i], d0[i], t, s0, s1, H, ru, rv, ra)
+        total += _contact_force(i, 1, P, t, s0, s1, H, ru, rv, ra)
     if has2:
         if i >= 2:
-            total += _contact_force(i - 2, 2, k2[i - 2], d02[i - 2], t, s0, s1, H, ru, rv, ra)
+            total += _contact_force(i - 2, 2, P, t, s0, s1, H, ru, rv, ra)
         if i <= n - 3:
-            total += _contact_force(i, 2, k2[i], d02[i], t, s0, s1, H, ru, rv, ra)
+            total += _contact_force(i, 2, P, t, s0, s1, H, ru, rv, ra)
     return total
 
 

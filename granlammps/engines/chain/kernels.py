@@ -33,6 +33,7 @@ import numpy as np
 from granlammps.engines.chain import hermite
 from granlammps.engines.chain.events import refined_step
 from granlammps.engines.chain.kernels_base import AVAILABLE, accel, njit  # noqa: F401  (AVAILABLE: public)
+from granlammps.engines.chain.kernels_base import exact_overlap
 from granlammps.engines.chain.schemes import step as scheme_step
 
 
@@ -137,13 +138,15 @@ def _records_at(step, ptr, peak_every, do_peaks, vel_steps, cf_steps, snap_steps
 
 
 @njit(cache=True, nogil=True)
-def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, dt, first_step, n_steps, last,
+def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, law, dt, first_step, n_steps, last,
               pk, hist, stats):
     """Advance every chain of the batch (rows of u, v) by ``n_steps`` steps of scheme id ``scheme``
     (:mod:`~granlammps.engines.chain.schemes`), in place, recording at steps ``first_step ... first_step +
     n_steps - 1`` (and at the step after the last one if ``last``).
 
     a: (B, N) accelerations; for the first-same-as-last schemes a(u) in and out (others: work).
+    law: (exact, G), the contact law (``ChainSystem.law_arrays``: None or True, and the (B, 6, .) geometry;
+    P: :mod:`~granlammps.engines.chain.kernels_base`).
     ev: (refine, cap, M, g, tol) of the contact-event refinement (:mod:`~granlammps.engines.chain.events`);
     stats: (B, 3) its counters.  pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc,
     pc_idx, pc_second, peak_c, peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
@@ -163,7 +166,7 @@ def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, d
     do_peaks = pk[2] or pk[5] or pk[7]
     for b in range(B):
         ub, vb, ab, mb = u[b], v[b], a[b], m[b]
-        P = (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b])
+        P = (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], law[0], law[1][b])
         ptr = _start(first_step, hist[0], hist[3], hist[6])
         if fsal and _records_at(first_step, ptr, pk[0], do_peaks, hist[0], hist[3], hist[6]):
             accel(ub, P, f, f2, w[0])  # forces at the first step's state (a is given)
@@ -181,19 +184,35 @@ def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, d
 
 
 @njit(cache=True, nogil=True)
-def forces_batch(u, k, d0, has2, k2, d02, load, inv_m, d, f, d2, f2, acc):
-    """``reference.Forces.__call__`` for the whole batch: overlaps d (d2), forces f (f2) and acc, same arithmetic."""
+def forces_batch(u, k, d0, has2, k2, d02, load, inv_m, law, d, f, d2, f2, acc):
+    """``reference.Forces.__call__`` for the whole batch: overlaps d (d2), forces f (f2) and acc, same arithmetic.
+    law: (exact, G) (see :func:`run_steps`)."""
+    exact, G = law
     B, n = u.shape
     for b in range(B):
         ub, db, fb = u[b], d[b], f[b]
-        for c in range(n - 1):
-            x = ub[c] - ub[c + 1] + d0[b, c]
-            x = x if x > 0.0 else 0.0
-            db[c] = x
-            fb[c] = math.sqrt(x) * x * k[b, c]
-        if has2:
-            for c in range(n - 2):
-                x = ub[c] - ub[c + 2] + d02[b, c]
+        if exact:
+            Gb = G[b]
+            _exact_overlaps(ub, 1, Gb[0], Gb[1], Gb[2], db)
+            if has2:
+                _exact_overlaps(ub, 2, Gb[3], Gb[4], Gb[5], d2[b])
+        else:
+            for c in range(n - 1):
+                x = ub[c] - ub[c + 1] + d0[b, c]
                 x = x if x > 0.0 else 0.0
-                d2[b, c] = x
-        accel(ub, (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b]), fb, f2[b], acc[b])
+                db[c] = x
+                fb[c] = math.sqrt(x) * x * k[b, c]
+            if has2:
+                for c in range(n - 2):
+                    x = ub[c] - ub[c + 2] + d02[b, c]
+                    x = x if x > 0.0 else 0.0
+                    d2[b, c] = x
+        accel(ub, (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], exact, G[b]), fb, f2[b], acc[b])
+
+
+@njit(cache=True, nogil=True)
+def _exact_overlaps(ub, o, ell, h, D, out):
+    """Clipped exact-law overlaps <D - sqrt(ell^2 + (h - du)^2)> [m] of the contacts (c, c + o) into ``out``."""
+    for c in range(ub.shape[0] - o):
+        x = exact_overlap(ub[c] - ub[c + o], ell[c], h[c], D[c])[0]
+        out[c] = x if x > 0.0 else 0.0

@@ -176,13 +176,13 @@ class Recorder:
         from granlammps.engines.chain import hermite
 
         s, out, flat = self.s, self.out, np.zeros((self.s.shape[0], 1))
-        k2, d02 = (s.k2, s.delta0_2) if s.k2 is not None else (flat, flat)
-        inv_m = 1.0 / s.masses
         tot = np.zeros(s.shape) if tot is None else tot
         f2 = forces.f2 if s.k2 is not None else flat
         no_idx = np.zeros(0, np.int64)
+        if not hasattr(self, "_params"):
+            self._params = [s.params(b) for b in range(s.shape[0])]
         for b in range(s.shape[0]):
-            P = (s.k[b], s.delta0[b], s.k2 is not None, k2[b], d02[b], float(s.end_load[b]), inv_m[b])
+            P = self._params[b]
             fsrc = (f2 if self.do_pc and self.pc_second else forces.f)[b]
             hermite.sample(step, self.dt, u[b], v[b], forces.acc[b], P, s.masses[b], self.ring[b], self.rstep[b],
                            self.count[b], self.rtot[b], tot[b], self.do_force, out.get("peak_force", flat)[b],

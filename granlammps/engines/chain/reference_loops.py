@@ -87,6 +87,17 @@ def loop(scheme: str, dt: float, steps: int, rec, forces: Forces, u, v, bar, ref
     return None if redo is None else redo.stats
 
 
+def _overlaps(s: ChainSystem, b: int, o: int, u):
+    """(overlaps, axial cosines or None) of row b's contacts (c, c + o) at u (n,), as the compiled scans compute
+    them: Hertz u_c - u_{c+o} + d0; exact law D - r and a / r (kernels_base.exact_overlap)."""
+    if s.ell is None:
+        return u[:-o] - u[o:] + (s.delta0[b] if o == 1 else s.delta0_2[b]), None
+    ell, hc, D = (s.ell[b], s.h[b], s.D[b]) if o == 1 else (s.ell2[b], s.h2[b], s.D2[b])
+    a = hc - (u[:-o] - u[o:])
+    r = np.sqrt(ell * ell + a * a)
+    return D - r, a / r
+
+
 class _Redo:
     """The rows of a batch whose contacts changed state in a step, redone as ``events.refined_step`` does."""
 
@@ -99,11 +110,7 @@ class _Redo:
     def _forces(self, b: int) -> Forces:
         """The force evaluation of row b alone (same arithmetic as the batch's)."""
         if b not in self._rows:
-            s = self.s
-            pick = (lambda x: None if x is None else x[b:b + 1])  # noqa: E731
-            self._rows[b] = Forces(ChainSystem(masses=s.masses[b:b + 1], k=s.k[b:b + 1], delta0=s.delta0[b:b + 1],
-                                               v0=s.v0[b:b + 1], k2=pick(s.k2), delta0_2=pick(s.delta0_2),
-                                               end_load=s.end_load[b:b + 1]))
+            self._rows[b] = Forces(self.s.row(b))
         return self._rows[b]
 
     def __call__(self, start, u, v, a, h) -> bool:
@@ -134,14 +141,16 @@ class _Redo:
         from granlammps.engines.chain.events import _crossing
 
         s, th, kind = self.s, [], []
-        parts = [(1, s.delta0[b])] + ([(2, s.delta0_2[b])] if s.k2 is not None else [])
-        for o, d0 in parts:
-            d_s = u0[:-o] - u0[o:] + d0
-            d_e = u1[:-o] - u1[o:] + d0
+        for o in (1, 2) if s.k2 is not None else (1,):
+            d_s, g_s = _overlaps(s, b, o, u0)
+            d_e, g_e = _overlaps(s, b, o, u1)
             hit = np.nonzero(((d_s > 0.0) != (d_e > 0.0)) & (np.abs(d_e - d_s) > self.tol))[0]
             for c in hit.tolist():
                 if len(th) < self.cap:
-                    th.append(_crossing(d_s[c], h * (v0[c] - v0[c + o]), d_e[c], h * (v1[c] - v1[c + o])))
+                    p_s, p_e = h * (v0[c] - v0[c + o]), h * (v1[c] - v1[c + o])
+                    if g_s is not None:  # exact law: delta' = (a / r) du' (events._scan_exact)
+                        p_s, p_e = h * g_s[c] * (v0[c] - v0[c + o]), h * g_e[c] * (v1[c] - v1[c + o])
+                    th.append(_crossing(d_s[c], p_s, d_e[c], p_e))
                     kind.append(1 if d_e[c] > 0.0 else -1)
                 else:
                     th.append(np.nan)  # counted only: the step is over the cap

@@ -98,7 +98,8 @@ def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: 
     s = system
     scheme, _, fsal = SCHEMES[integrator]
     forces = reference.CompiledForces(s)
-    common = (s.masses, forces.inv_m, s.k, s.delta0, forces.has2, forces.k2, forces.d02, s.end_load, float(dt))
+    common = (s.masses, forces.inv_m, s.k, s.delta0, forces.has2, forces.k2, forces.d02, s.end_load, forces.law,
+              float(dt))
     pk, hist = rec.kernel_args()
     ev = (bool(refine), events.CAP, events.GRADE_M, float(events.GRADE_G), _event_tol(s, dt))
     red = rec.reduction_steps()
