@@ -15,7 +15,8 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ["chain_throughput.py", "history_cost.py", "stability.py", "work_precision.py", "lammps_overhead.py"]
+SCRIPTS = ["chain_throughput.py", "history_cost.py", "stability.py", "work_precision.py", "lammps_overhead.py",
+           "chain_schemes.py", "fem_step_cost.py", "fem_locking.py"]
 
 
 def main(argv=None) -> int:
