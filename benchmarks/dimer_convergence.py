@@ -5,9 +5,9 @@
 At alpha = 0.6436 on the quick scan range (eps 0.12 .. 0.9, SW6 .. SW8, 320-bead chain), the solitary
 waves are located with dt = f x the shortest contact time for f = 0.02, 0.01 (the default), 0.005, and
 with grid steps 0.03 and 0.015 (f = 0.01), each refined to 1e-5 in eps; the JSON gives every SW eps
-and its change against the reference (bm6 with event refinement at f = 0.005), the chains integrated;
-the same for bm6 with event refinement at f = 0.04, 0.02, 0.01.  Goal: each SW eps converged to 1e-4 at
-the default step.
+and its change against the reference (the bm6 scheme at f = 0.005), the chains integrated: bm6 at
+f = 0.04, 0.02, 0.01, RK4 (the former default) at 0.02 and 0.01, and bm6 at f = 0.02 with the grid step
+halved.  Peaks are read between steps (Hermite).  Goal: each SW eps converged to 1e-4 at the default step.
 """
 from __future__ import annotations
 
@@ -18,8 +18,13 @@ import time
 from pathlib import Path
 
 
-def _sw(fraction: float, step: float, work: Path, integrator: str = "rk4", refine: bool = False) -> dict:
+def _sw(fraction: float, step: float, work: Path, integrator: str, refine: bool = False) -> dict:
+    import warnings
+
+    from granlammps.physics.timestep import TimeStepWarning
     from granlammps.reproduce import Context
+
+    warnings.simplefilter("ignore", TimeStepWarning)  # f > 0.01 is the point here
     from granlammps.reproduce.dimer_scan import Scanner, eps_grid, solitary_waves
     from granlammps.scene.files import sizes
 
@@ -42,16 +47,17 @@ def main(argv=None) -> None:
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "out"))
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        # the reference: bm6 with event refinement at the finest step
-        runs = [_sw(0.005, 0.03, Path(tmp), "bm6", True)]
-        runs += [_sw(f, 0.03, Path(tmp), "bm6", True) for f in (0.04, 0.02, 0.01)]
-        runs += [_sw(f, 0.03, Path(tmp)) for f in (0.02, 0.01, 0.005)] + [_sw(0.01, 0.015, Path(tmp))]
+        # the reference: bm6 at the finest step (event refinement costs 4-10x here and changes the peaks by
+        # ~1e-8: the light beads rattle, most steps hold a contact event)
+        runs = [_sw(0.005, 0.03, Path(tmp), "bm6")]
+        runs += [_sw(f, 0.03, Path(tmp), "bm6") for f in (0.04, 0.02, 0.01)]
+        runs += [_sw(f, 0.03, Path(tmp), "rk4") for f in (0.02, 0.01)] + [_sw(0.02, 0.015, Path(tmp), "bm6")]
     ref = runs[0]["sw_eps"]
     for r in runs:
         same = len(r["sw_eps"]) == len(ref)
         r["max_change_vs_reference"] = max(abs(a - b) for a, b in zip(r["sw_eps"], ref)) if same else None
         print(f"{r['integrator']}{'+refine' if r['refine_events'] else ''} dt fraction {r['dt_fraction']}, grid "
-              f"{r['grid_step']}: SW {['%.5f' % e for e in r['sw_eps']]}, change vs bm6+refine f = 0.005: "
+              f"{r['grid_step']}: SW {['%.5f' % e for e in r['sw_eps']]}, change vs bm6 f = 0.005: "
               f"{r['max_change_vs_reference']}, {r['chains']} chains, {r['wall_s']:.0f} s")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

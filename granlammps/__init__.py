@@ -6,7 +6,7 @@ The public face::
     from granlammps.observe import ParticleVelocity, PeakForce, Energy, Every, At, AtEnd
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 from granlammps.engines import run  # noqa: E402
 from granlammps.results import Result, load_results  # noqa: E402

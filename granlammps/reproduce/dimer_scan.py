@@ -15,6 +15,7 @@ a heavy-heavy contact force is (u_i - u_{i+2})^(3/2) with u in R1.
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from granlammps.analysis.drift import energy_drift
 from granlammps.analysis.minima import local_minima, refine_minima
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
 from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
-from granlammps.physics.timestep import suggest_dt
+from granlammps.physics.timestep import TimeStepWarning, suggest_dt
 from granlammps.plots import finish, new_figure
 from granlammps.reproduce import Context, Report, register
 from granlammps.results import Result
@@ -62,7 +63,11 @@ class Scanner:
 
     def scene(self, eps: float, duration: float, dt: float | None = None):
         obs = (PeakContactForce(Every(1), contacts=self.contacts, neighbour=2),)
-        return dimer_scene(eps, self.alpha, self.sz["n"], self.sz["v0"], duration, dt, observers=obs)
+        with warnings.catch_warnings():
+            # dt_fraction above the rule's 0.01 is the sizes file's measured choice (benchmarks/README.md,
+            # dimer_convergence.py): not worth a warning per member
+            warnings.simplefilter("ignore", TimeStepWarning)
+            return dimer_scene(eps, self.alpha, self.sz["n"], self.sz["v0"], duration, dt, observers=obs)
 
     def amplitudes(self, eps) -> tuple[np.ndarray, np.ndarray]:
         """(F (E, 2) peak forces at the two monitored contacts, T (E, 2) their times) for ``eps`` (E,)."""
