@@ -1,4 +1,4 @@
-"""granlammps: stress waves in granular crystals (Hertz contacts) with LAMMPS and an RK4 chain solver.
+"""granlammps: stress waves in granular crystals (Hertz contacts) with LAMMPS and an in-house chain solver.
 
 The public face::
 

@@ -85,13 +85,13 @@ def summary_lines(v: dict) -> list[str]:
     """The demo's result as the lines it prints (numbers from :func:`summary`)."""
     samples, beads = v["velocity_samples"]
     return [
-        f"solitary wave (beads {v['window_first']}..{v['window_last']}, chain RK4): speed {v['speed_m_per_s']:.1f} m/s, "
+        f"solitary wave (beads {v['window_first']}..{v['window_last']}, chain engine): speed {v['speed_m_per_s']:.1f} m/s, "
         f"contact-force amplitude F_m = {v['contact_force_N']:.1f} N",
         f"  Nesterenko (2.11): V_s = A F_m^(1/6) = {v['nesterenko_speed_m_per_s']:.1f} m/s with A = {v['A_theory']:.2f} "
         f"(simulated A = {v['A_simulated']:.2f}); speed {100 * v['speed_rel_diff']:+.2f} % from it",
-        f"LAMMPS vs chain RK4: max |v_LAMMPS - v_chain| / max |v| = {v['max_rel_velocity_diff']:.2e} "
+        f"LAMMPS vs chain engine: max |v_LAMMPS - v_chain| / max |v| = {v['max_rel_velocity_diff']:.2e} "
         f"({beads} beads x {samples} samples), {v['max_rel_velocity_diff_snapshots']:.2e} (snapshots of every bead)",
-        f"energy drift max |E(t) - E(0)| / E(0): chain RK4 {v['energy_drift_chain']:.2e}, "
+        f"energy drift max |E(t) - E(0)| / E(0): chain engine {v['energy_drift_chain']:.2e}, "
         f"LAMMPS (velocity Verlet) {v['energy_drift_lammps']:.2e}",
     ]
 
@@ -99,11 +99,11 @@ def summary_lines(v: dict) -> list[str]:
 def _figure(scene: ChainScene, chain, lmp):
     fig, (ax1, ax2) = new_figure(2, 1, width=6.0)
     velocity_histories(chain["time"], chain["velocity"][0], lmp["velocity"][0], chain["velocity_beads"], ax=ax1)
-    ax1.set_title("bead velocities: chain RK4 (lines), LAMMPS (markers)")
+    ax1.set_title("bead velocities: chain engine (lines), LAMMPS (markers)")
     x_mm = scene.positions * 1e3
     for t_ms in (0.3, 0.6, 0.9):
         i = int(np.argmin(np.abs(chain["time"] - t_ms * 1e-3)))
-        (line,) = ax2.plot(x_mm, chain["v_history"][0, i], lw=1.2, label=f"t = {t_ms} ms, chain RK4")
+        (line,) = ax2.plot(x_mm, chain["v_history"][0, i], lw=1.2, label=f"t = {t_ms} ms, chain engine")
         ax2.plot(x_mm, lmp["v_history"][0, i], "o", ms=3, mfc="none", color=line.get_color(),
                  label=f"t = {t_ms} ms, LAMMPS dump (MDAnalysis)")
     ax2.set_xlabel("bead position x [mm]")

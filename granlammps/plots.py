@@ -26,7 +26,7 @@ def new_figure(ncols: int = 1, nrows: int = 1, width: float = 7.0, height: float
     return fig, axes.ravel()
 
 
-def velocity_histories(time, lines, markers=None, beads=(), ax=None, line_label="chain RK4", marker_label="LAMMPS"):
+def velocity_histories(time, lines, markers=None, beads=(), ax=None, line_label="chain engine", marker_label="LAMMPS"):
     """Bead velocities [m/s] against time [ms]: ``lines`` (T, nb) as lines, ``markers`` as dots."""
     ax = _axes(ax)
     t_ms = np.asarray(time) * 1e3

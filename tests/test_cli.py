@@ -166,7 +166,7 @@ def _check_demo_result(out, chain, lmp):
     printed = {"speed": (r"speed ([\d.]+) m/s,", speed, 0.05), "F_m": (r"F_m = ([\d.]+) N", f_m, 0.05),
                "Nesterenko": (r"F_m\^\(1/6\) = ([\d.]+) m/s", nesterenko, 0.05),
                "dv": (r"max \|v\| = ([\d.e+-]+) ", dv, 0.005 * dv),
-               "drift chain": (r"chain RK4 ([\d.e+-]+),", drift(chain), 0.005 * drift(chain)),
+               "drift chain": (r"chain engine ([\d.e+-]+),", drift(chain), 0.005 * drift(chain)),
                "drift lammps": (r"Verlet\) ([\d.e+-]+)", drift(lmp), 0.005 * drift(lmp))}
     for name, (pattern, value, rounding) in printed.items():
         assert _number(pattern, out) == pytest.approx(value, abs=rounding), name
@@ -212,7 +212,7 @@ def test_quiet_turns_the_progress_bars_off(tmp_path, monkeypatch, capsys):
 
     scene = g.ChainScene.uniform(5, duration=1e-5, dt=5e-8)
     g.run(scene, "chain", progress=True)
-    assert "chain rk4" in capsys.readouterr().err  # a bar, asked for
+    assert "chain bm6" in capsys.readouterr().err  # a bar, asked for
     asked = []  # reproduce --quiet hands progress=False to the experiment (its Context passes it to every run)
     monkeypatch.setattr(reproduce, "run_experiment", lambda *a, **kw: asked.append(kw["progress"]) or tmp_path)
     for flags in ((), ("--quiet",)):

@@ -70,18 +70,24 @@ def test_dt_above_the_stability_limit_is_refused_naming_the_limit():
         scene.with_duration(1e-3, dt=1e-7)  # the thesis' step: accurate, no warning
 
 
-def test_stability_limit_is_where_rk4_really_blows_up():
-    # Verlet's limit 2/omega is what check_dt enforces; classical RK4 is stable to 2 sqrt(2)/omega.
-    # Just below 2/omega RK4 runs (energy bounded); at 3/omega (> 2 sqrt 2) it diverges: the bound is not vacuous.
-    # The chain is precompressed so that its contacts stay closed near the bound's overlap.
+@pytest.mark.parametrize("scheme, stable, unstable", [("rk4", 0.99 * 2, 3.0), ("bm6", 3.0, None)])
+def test_stability_limit_is_where_the_schemes_really_blow_up(scheme, stable, unstable):
+    # Verlet's limit 2/omega is what check_dt enforces; classical RK4 is stable to 2 sqrt(2)/omega, bm6 to
+    # 3.16/omega (the first edge of its harmonic stability interval; above it lie narrow unstable bands
+    # only: measured, energy error 1.5e-9 after 2000 steps even at 4/omega, so no divergence is asserted for
+    # it).  Below the limit each runs (energy bounded); RK4 diverges above it: the bound is not vacuous.
+    # The chain is precompressed so that its contacts stay closed near the bound's overlap (where
+    # Gershgorin's omega is the band edge).
     scene = ChainScene.uniform(20, radius=R, impact_velocity=1e-3, precompression=1e-5, duration=1e-3,
                                observers=(Energy(Every(50)),))
     omega = timestep.max_frequency(scene)
-    ok = run(replace(scene, dt=0.99 * 2 / omega, steps=2000), "chain")  # replace: past the scene's dt check
+    ok = run(replace(scene, dt=stable / omega, steps=2000), "chain", integrator=scheme)  # replace: past the dt check
     e = ok["ke"][0] + ok["pe"][0]
     assert np.all(np.isfinite(e)) and np.max(np.abs(e - e[0])) / e[0] < 0.1
+    if unstable is None:
+        return
     with np.errstate(all="ignore"):
-        bad = run(replace(scene, dt=3.0 / omega, steps=2000), "chain")
+        bad = run(replace(scene, dt=unstable / omega, steps=2000), "chain", integrator=scheme)
     eb = bad["ke"][0] + bad["pe"][0]
     assert not np.all(np.isfinite(eb)) or np.max(np.abs(eb - eb[0])) / eb[0] > 10
 

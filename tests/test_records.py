@@ -150,4 +150,4 @@ def test_the_experiment_passes_progress_to_its_runs(tmp_path, capsys):
     # chain-solitary (quick, ~1 s a run) gives ctx.progress to granlammps.run: a bar when asked, none with False
     for progress, bar in ((True, True), (False, False)):
         reproduce.run_experiment(EID, "quick", out=tmp_path, progress=progress)
-        assert ("chain rk4" in capsys.readouterr().err) == bar, progress
+        assert ("chain bm6" in capsys.readouterr().err) == bar, progress

@@ -29,7 +29,7 @@ ENGINES = ("chain", "lammps", "fem")
 
 
 def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None, store=None,
-        integrator: str = "rk4", kernel: str = "auto", group_size: int | None = None,
+        integrator: str | None = None, kernel: str = "auto", group_size: int | None = None,
         solver: str = "schur", refine: bool = False, hermite: bool = True, law: str = "hertz") -> Result:
     """Run ``target`` (a ChainScene, a PackingScene, an Ensemble or a Batch of chain scenes, or a BeamScene
     on "fem") on ``engine``.
@@ -38,7 +38,8 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     comm: the mpi4py communicator of the LAMMPS run (all its ranks call; default COMM_WORLD).
     progress: a progress bar (None = only on a terminal for long runs; True/False).
     store: folder of finished ensemble members (written as they finish, reused on a rerun).
-    integrator, kernel: chain engine only ("rk4" | "rkn4" | "bm6" | "verlet"; "auto" | "numba" | "numpy");
+    integrator, kernel: chain engine only ("bm6" (None: the default, :data:`granlammps.engines.chain.schemes.DEFAULT`)
+    | "rk4" | "rkn4" | "verlet"; "auto" | "numba" | "numpy");
     refine: chain engine only, contact-event refinement; hermite: chain engine only, peaks read between
     samples (True) or the largest sample (:mod:`granlammps.engines.chain.solver`); law: chain engine only,
     the contact law: "hertz", or "exact" for a PackingScene's exact-geometry layer chain
@@ -53,13 +54,18 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
             law)
     if isinstance(target, BeamScene) or engine == "fem":
         require(engine == "fem", "engine", "fem for a BeamScene (chain and lammps run chains and packings)", engine)
-        require(integrator == "rk4" and kernel == "auto", "integrator",
+        require(integrator is None and kernel == "auto", "integrator",
                 "left at its default for the fem engine (Newmark: BeamScene.beta, gamma)", integrator)
         from granlammps.engines.fem.engine import run_fem
 
         return run_fem(target, solver=solver)
     if engine == "lammps":
-        require(integrator == "rk4" or integrator == "verlet", "integrator", "rk4 or verlet", integrator)
+        require(integrator in (None, "verlet"), "integrator", "left out or verlet for LAMMPS (fix nve is velocity "
+                "Verlet)", integrator)
+    if integrator is None:
+        from granlammps.engines.chain.schemes import DEFAULT
+
+        integrator = DEFAULT
     kernel = {"kernel": kernel, "refine": refine, "hermite": hermite, "law": law}  # the chain engine's options
     if isinstance(target, Batch):
         require(engine == "chain", "engine", "chain for a Batch (members integrated together)", engine)
@@ -154,7 +160,7 @@ def _run_lammps_ensemble(ens: Ensemble, workdir, comm, progress, store, group_si
     try:
         for m in todo[color::groups]:
             member_dir = None if workdir is None else Path(workdir) / f"member-{m:04d}"
-            mine[m] = _run_one(ens.member(m), "lammps", member_dir, sub, progress, "rk4", "auto")
+            mine[m] = _run_one(ens.member(m), "lammps", member_dir, sub, progress, None, "auto")
             _save(mine[m], paths[m], sub.rank)
     finally:
         if sub is not comm:

@@ -16,14 +16,17 @@ Time scales of a chain (or batch of chains) with impact energy E = sum m v0^2 / 
   there is (3/2) k delta^{1/2}; Gershgorin's bound on M^-1 K gives
   omega_max^2 = max_i (2/m_i) sum_{contacts c of i} (3/2) k_c delta_c^{1/2}
   (exact for the band edge of an ordered chain).  Velocity Verlet is stable
-  for omega dt < 2, classical RK4 for omega dt < 2 sqrt(2); scenes run on
-  either engine, so the limit is the Verlet one, 2 / omega_max.
+  for omega dt < 2, classical RK4 for omega dt < 2 sqrt(2), the chain engine's
+  default bm6 (Blanes-Moan SRKN6b) for omega dt < 3.16 (its harmonic-oscillator
+  stability interval, computed from its coefficients); scenes run on either
+  engine, so the limit is the Verlet one, 2 / omega_max.
 
 :func:`suggest_dt` is ``SAFETY_FRACTION * t_c``.  The fraction comes from
 benchmarks/work_precision.py (see benchmarks/README.md): on the ordered
 1000-bead steel chain at 1 m/s, dt = 0.01 t_c = 2.9e-7 s gives peak-force and
 energy errors of ~4e-7 and ~1e-6 with RK4, ~4e-5 and ~6e-5 with velocity
-Verlet (LAMMPS).  :func:`check_dt` refuses a dt above the stability
+Verlet (LAMMPS); the chain engine's default bm6 with peaks read between steps
+gives ~5e-8 there (benchmarks/chain_schemes.py).  :func:`check_dt` refuses a dt above the stability
 limit and warns above the accuracy fraction.
 """
 from __future__ import annotations

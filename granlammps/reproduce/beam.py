@@ -182,7 +182,7 @@ def timoshenko_hz(sz: dict, count: int = 1, elements: int = 2000, clamped_both: 
 
 @register("beam-chain-verify")
 def beam_chain_verify(ctx: Context) -> Report:
-    """Bars alone (N = 2, one per contact, no beam) vs the RK4 chain engine: the watched sphere's velocity."""
+    """Bars alone (N = 2, one per contact, no beam) vs the chain engine: the watched sphere's velocity."""
     import granlammps
     from granlammps.analysis.compare import max_rel_diff
     from granlammps.observe import Every, ParticleVelocity
@@ -203,14 +203,14 @@ def beam_chain_verify(ctx: Context) -> Report:
               "peak_time_s": float(t_chain[np.argmax(np.abs(v_chain))]), "fem_dt_s": float(sz["fem_dt_s"]),
               "chain_dt_s": float(sz["chain_dt_s"]), "energy_rel_drift_fem": fem.provenance["energy_rel_drift"]}
     fig, axes = new_figure(1, 2, width=6.0, height=3.0)
-    axes[0].plot(t_chain * 1e3, v_chain, lw=1.2, label="chain engine (RK4)")
+    axes[0].plot(t_chain * 1e3, v_chain, lw=1.2, label="chain engine")
     axes[0].plot(t_chain[::20] * 1e3, v_fem[::20], "o", ms=3, mfc="none", label="bar elements (Newmark)")
     finish(axes[0], "t [ms]", f"v of sphere {watch + 1} [m/s]", f"{n} steel spheres, D = {2e3 * radius:g} mm")
     axes[1].plot(t_chain * 1e3, (v_fem - v_chain) / np.abs(v_chain).max(), lw=1)
     finish(axes[1], "t [ms]", "(v_bars - v_chain) / max|v_chain|", "difference", legend=False)
     fig.tight_layout()
     notes = [f"bars of N = 2 (one contact each), node = sphere, no beam; first sphere at {v_imp} m/s; "
-             f"Newmark dt {sz['fem_dt_s']} s, chain RK4 dt {sz['chain_dt_s']} s; sphere {watch + 1} (index {watch})"]
+             f"Newmark dt {sz['fem_dt_s']} s, chain engine dt {sz['chain_dt_s']} s; sphere {watch + 1} (index {watch})"]
     return Report(values=values, results={"chain": chain, "bars": fem}, figures={"beam-chain-verify": fig},
                   engine="fem", notes=notes, thesis={"agreement": "bar elements and the chain coincide (Fig. 6.4)"})
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 #: (id, SPEC.md section / thesis figure, description), in SPEC.md order.
 ENTRIES: tuple[tuple[str, str, str], ...] = (
-    ("crosscheck-chain", "§1–2", "LAMMPS vs RK4 chain solver on an ordered steel chain: velocities, energy drift, solitary wave"),
+    ("crosscheck-chain", "§1–2", "LAMMPS vs the chain solver on an ordered steel chain: velocities, energy drift, solitary wave"),
     ("chain-solitary", "§2.2.5", "ordered chain: F0, speed, simulated A vs 0.68, width, KE/PE time means vs 5/9, 4/9"),
     ("chain-snapshots", "Fig. 2.1", "eps = 0.3 uniform mass: F(x) snapshots, leading pulse vs global maximum, x-t"),
     ("chain-decay-force", "Fig. 2.2", "F_m/F0 vs x for uniform and normal mass randomness, 10 realizations"),
@@ -47,7 +47,7 @@ ENTRIES: tuple[tuple[str, str, str], ...] = (
     ("dimer-speed-force", "Fig. 5.11", "wave speed vs force amplitude, eps = 0.165"),
     ("dimer-asymptotic", "Figs. 5.12-5.14", "asymptotic fast dynamics; SW4-SW6 over alpha"),
     ("dimer-lammps-confirm", "§5", "square packing with intruders in LAMMPS at a solitary-wave and a maximum-decay eps"),
-    ("beam-chain-verify", "Fig. 6.4", "bar-element chain vs RK4 chain, sphere 21"),
+    ("beam-chain-verify", "Fig. 6.4", "bar-element chain vs the chain engine, sphere 21"),
     ("beam-linear-verify", "Figs. 6.5, 6.6", "linear beam vs independent references"),
     ("beam-convergence", "Figs. 6.7-6.9", "linear beam mesh and dt convergence at 25 Hz"),
     ("beam-linear-sweep", "Figs. 6.10, 6.11", "linear beam frequency sweep 50-70 Hz"),

@@ -261,7 +261,7 @@ def chain_random_crosscheck(ctx: Context) -> Report:
     diff = np.abs(lmp["peak_force"][0] - c["peak_force"][0])
     fig, (a1, a2) = new_figure(2, 1, width=5.5)
     x = chain.positions()[0]
-    a1.semilogy(x, c["peak_force"][0], "-", label="chain RK4"), a1.semilogy(x, lmp["peak_force"][0], "o", ms=3, mfc="none", label="LAMMPS")
+    a1.semilogy(x, c["peak_force"][0], "-", label="chain engine"), a1.semilogy(x, lmp["peak_force"][0], "o", ms=3, mfc="none", label="LAMMPS")
     a1.set_xlabel("x [m]"), a1.set_ylabel("F_m [N]"), a1.legend(fontsize=7)
     a2.semilogy(x, np.maximum(diff / F0, 1e-16)), a2.set_xlabel("x [m]"), a2.set_ylabel("|F_m LAMMPS - chain| / F0")
     fig.tight_layout()

@@ -1,4 +1,4 @@
-"""``crosscheck-chain``: LAMMPS against the in-house RK4 solver on an ordered chain.
+"""``crosscheck-chain``: LAMMPS against the in-house chain solver on an ordered chain.
 
 Sizes (beads, duration, dt and why, sampling interval): ``inputs/crosscheck-chain.toml``;
 both engines run the same scene.
@@ -81,11 +81,11 @@ def _figure(scene, chain, lmp):
     pick = list(range(0, len(beads), max(1, len(beads) // 5)))
     velocity_histories(chain["time"], chain["velocity"][0][:, pick], lmp["velocity"][0][:, pick],
                        [beads[j] for j in pick], ax=ax1)
-    ax1.set_title("solitary wave: chain RK4 (lines) vs LAMMPS (markers)")
-    energy_error(chain["time"], {"chain RK4": chain["ke"][0] + chain["pe"][0],
+    ax1.set_title("solitary wave: chain engine (lines) vs LAMMPS (markers)")
+    energy_error(chain["time"], {"chain engine": chain["ke"][0] + chain["pe"][0],
                                  "LAMMPS (velocity Verlet)": lmp["ke"][0] + lmp["pe"][0]}, ax=ax2)
     ax2.set_title(f"energy error, dt = {scene.dt:.3g} s")
-    peak_force_profile(scene.positions, {"chain RK4": (chain["peak_force"][0], "-"),
+    peak_force_profile(scene.positions, {"chain engine": (chain["peak_force"][0], "-"),
                                          "LAMMPS": (lmp["peak_force"][0], "o")}, ax=ax3)
     ax3.set_title("peak total compressive force per bead (2.3)")
     fig.tight_layout()

@@ -9,9 +9,9 @@ chain (4.3)-(4.6) (``max_rel_diff``) and the exact-geometry chain
 ``max_rel_diff_exact``), which is not an approximation: what remains is the
 integrators' difference (LAMMPS velocity Verlet, O(dt^2)), shown by repeating
 the LAMMPS run at dt/2 (``max_rel_diff_exact_half_dt``, ``exact_dt_order``).
-The exact chain runs on the chain engine's classical RK4 on the scene's dt (its own
-error: 6e-10 (bcc), 4e-9 (dimer) of the peak velocity, against RK4 at dt/2, quick
-sizes).
+The exact chain runs on the chain engine's default scheme on the scene's dt (RK4's own
+error there was 6e-10 (bcc), 4e-9 (dimer) of the peak velocity, against RK4 at dt/2, quick
+sizes; the default bm6 is more accurate).
 """
 from __future__ import annotations
 
@@ -144,7 +144,7 @@ def plane_equivalence(ctx: Context) -> Report:
         "max_rel_diff grows with the depth the wave travels (a speed offset, speed_rel_diff, shifts the "
         "arrival times); peak_rel_diff, the leading pulse's peak velocity, does not",
         "max_rel_diff_exact: the exact-geometry chain (overlap D - sqrt(ell^2 + (h - du)^2), axial part of the "
-        "force), RK4 on the same dt; what remains is LAMMPS' velocity-Verlet error: max_rel_diff_exact_half_dt "
+        "force), the chain engine on the same dt; what remains is LAMMPS' velocity-Verlet error: max_rel_diff_exact_half_dt "
         "repeats LAMMPS at dt/2 and exact_dt_order = log2 of the ratio (2: O(dt^2))",
     ]
     return Report(values=values, thesis=thesis, results=results,
@@ -212,7 +212,7 @@ def dimer_equivalence(ctx: Context) -> Report:
              "every layer's velocity is recorded (for the residual against depth); max_rel_diff, "
              "max_rel_diff_exact: layers 30 and 31 (Fig. 5.2); *_all_layers: every layer",
              "max_rel_diff_exact: exact-geometry chain (heavy-light contacts at 45 degrees with their exact "
-             "overlap, heavy-heavy second neighbours in line), RK4 on the same dt; the rest is LAMMPS' "
+             "overlap, heavy-heavy second neighbours in line), the chain engine on the same dt; the rest is LAMMPS' "
              "velocity-Verlet error (LAMMPS at dt/2: *_half_dt, exact_dt_order = log2 of the ratio)"]
     return Report(values=values, thesis=thesis, results=res,
                   figures={"dimer-equivalence": fig, "dimer-equivalence-residuals": fig_r},

@@ -159,7 +159,7 @@ def _report(ctx: Context, normalise: bool) -> Report:
     values["spheres"] = {k: d.get("spheres", sz["layers"]) for k, d in data.items()}
     results = {f"{k}-{v:g}": r.result for k, d in data.items() for v, r in zip(sz["speeds_m_per_s"], d["runs"])}
     notes = NOTES + [f"{sz['layers']} layers, dt = {sz['dt_s']} s, impact speeds {tuple(sz['speeds_m_per_s'])} m/s "
-                     f"(inputs/{FAMILY}.toml); LAMMPS for the packings, chain engine (RK4) for the 1D chain"]
+                     f"(inputs/{FAMILY}.toml); LAMMPS for the packings, chain engine for the 1D chain"]
     name = "plane-normalized" if normalise else "plane-speed-force"
     return Report(values=values, thesis=thesis, results=results, figures={name: figure(values, normalise)},
                   engine="lammps+chain", notes=notes)

@@ -17,7 +17,7 @@ INTEGRATORS = {"rk4": "classical RK4", "rkn4": "Runge-Kutta-Nystrom 4 (3 stages)
                "bm6": "Blanes-Moan SRKN6b (symplectic, order 4)", "verlet": "velocity Verlet"}
 
 
-def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: str = "rk4", kernel: str = "auto",
+def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: str = "bm6", kernel: str = "auto",
               progress=None, refine: bool = False, hermite: bool = True, law: str = "hertz", **extra) -> Result:
     """Integrate realizations ``start`` .. ``start+count-1`` of ``scene`` as one batch; ``extra`` goes
     into the provenance.  ``refine``: contact-event refinement; ``hermite``: peaks between samples

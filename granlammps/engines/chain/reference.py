@@ -1,4 +1,4 @@
-"""The NumPy reference of the chain engine: force evaluation and one Python iteration per step.
+"""The NumPy reference of the chain engine: force evaluation (the loops: :mod:`.reference_loops`).
 
 Overlap of contact c (beads c, c+1): delta_c = u_c - u_{c+1} + delta0_c [m]
 (precompression > 0, gap < 0); Hertz force k delta^{3/2} [N] for delta > 0.
@@ -128,76 +128,3 @@ class CompiledForces(Forces):
         kernels.forces_batch(u, s.k, s.delta0, self.has2, self.k2, self.d02, s.end_load, self.inv_m, self.law,
                              self.d, self.f, self.d2, self.f2, self.acc)
         return self.acc
-
-
-def rk4_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
-    """Classical RK4, one step per Python iteration; ``rec`` observes the state at the start of every step."""
-    h, h2, h6 = dt, 0.5 * dt, dt / 6.0
-    for step in range(steps):
-        a1 = forces(u).copy()
-        rec.observe(step, u, v, forces)
-        u2 = u + h2 * v
-        v2 = v + h2 * a1
-        a2 = forces(u2).copy()
-        u3 = u + h2 * v2
-        v3 = v + h2 * a2
-        a3 = forces(u3).copy()
-        u4 = u + h * v3
-        v4 = v + h * a3
-        a4 = forces(u4)
-        u += h6 * (v + 2.0 * (v2 + v3) + v4)
-        v += h6 * (a1 + 2.0 * (a2 + a3) + a4)
-        if bar is not None and step % 1000 == 999:
-            bar.update(1000)
-
-
-def rkn4_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
-    """Three-stage RKN4 (:func:`granlammps.engines.chain.schemes.step_rkn4`), same arithmetic."""
-    h = dt
-    h2, h28, hh2, hh6, h6 = 0.5 * h, h * h / 8.0, 0.5 * h * h, h * h / 6.0, h / 6.0
-    for step in range(steps):
-        a1 = forces(u).copy()
-        rec.observe(step, u, v, forces)
-        k2 = forces(u + h2 * v + h28 * a1).copy()
-        k3 = forces(u + h * v + hh2 * k2)
-        u += h * v + hh6 * (a1 + 2.0 * k2)
-        v += h6 * (a1 + 4.0 * k2 + k3)
-        if bar is not None and step % 1000 == 999:
-            bar.update(1000)
-
-
-def bm6_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
-    """Blanes-Moan SRKN_6^b (:func:`granlammps.engines.chain.schemes.step_bm6`), same arithmetic."""
-    from granlammps.engines.chain.schemes import BM6_STAGES, BM_B1
-
-    a = forces(u).copy()
-    for step in range(steps):
-        rec.observe(step, u, v, forces)  # forces hold f(u_step)
-        for kick, drift in BM6_STAGES:
-            v += (kick * dt) * a
-            u += (drift * dt) * v
-            a = forces(u).copy()
-        v += (BM_B1 * dt) * a
-        if bar is not None and step % 1000 == 999:
-            bar.update(1000)
-
-
-#: the reference loop of each scheme
-LOOPS = {"rk4": rk4_numpy, "rkn4": rkn4_numpy, "bm6": bm6_numpy}
-
-
-def verlet_numpy(dt: float, steps: int, rec, forces: Forces, u, v, bar) -> None:
-    """Velocity Verlet (kick, drift, force, kick); ``rec`` observes each step at its start."""
-    h2 = 0.5 * dt
-    a = forces(u).copy()
-    for step in range(steps):
-        rec.observe(step, u, v, forces)  # forces hold f(u_step)
-        v += h2 * a
-        u += dt * v
-        a = forces(u).copy()
-        v += h2 * a
-        if bar is not None and step % 1000 == 999:
-            bar.update(1000)
-
-
-LOOPS["verlet"] = verlet_numpy

@@ -40,7 +40,7 @@ KERNELS = ("auto", "numba", "numpy")
 _CHUNK = 100_000
 
 
-def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, integrator: str = "rk4",
+def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, integrator: str = "bm6",
               kernel: str = "auto", progress=None, refine: bool = False, hermite: bool = True,
               stats: dict | None = None) -> dict[str, np.ndarray]:
     """Integrate ``steps`` steps of size ``dt`` [s] from u = 0, v = system.v0.
