@@ -27,14 +27,13 @@ impact axis only (the LAMMPS run folder keeps the full 3D dump).
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from granlammps import __version__
 from granlammps.errors import require
+from granlammps.results import atomic_h5
 
 #: metres per unit of the lengths written
 LENGTH_UNITS = {"nm": 1e-9, "m": 1.0}
@@ -47,8 +46,6 @@ def write_h5md(path: str | Path, result, scene, member: int = 0, length_unit: st
     ``scene``: the ChainScene (or Ensemble) the result came from (reference positions, radii, masses).
     Returns the path.
     """
-    import h5py
-
     from granlammps.scene.chain import ChainScene
     from granlammps.scene.ensemble import Ensemble
 
@@ -60,19 +57,10 @@ def write_h5md(path: str | Path, result, scene, member: int = 0, length_unit: st
             "only; its LAMMPS run folder keeps the 3D dump)", type(one).__name__)
     require(0 <= member < result["u_history"].shape[0], "member", f"in [0, {result['u_history'].shape[0] - 1}]", member)
     frames = _frames(result, one, member, LENGTH_UNITS[length_unit])
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as h5:
-            _header(h5, author)
-            _particles(h5.create_group("particles/trajectory"), frames, length_unit)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    with atomic_h5(path) as h5:
+        _header(h5, author)
+        _particles(h5.create_group("particles/trajectory"), frames, length_unit)
+    return Path(path)
 
 
 def _time_axis(result, name: str) -> np.ndarray:

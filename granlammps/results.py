@@ -15,6 +15,7 @@ and a group ``arrays`` holding one dataset per array, bit-for-bit.  Files are wr
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -89,8 +90,10 @@ class Result:
         return cls(engine=first.engine, scene=first.scene, arrays=arrays, provenance=prov, units=dict(first.units))
 
 
-def save_results(path: str | Path, results: dict[str, Result], attrs: dict | None = None) -> Path:
-    """Write several named results to one HDF5 file, atomically (temporary file + rename)."""
+@contextlib.contextmanager
+def atomic_h5(path: str | Path):
+    """An HDF5 file open for writing that appears at ``path`` only once it is complete (temporary file in
+    the same folder, renamed when the block ends; removed if the block raises)."""
     import h5py
 
     path = Path(path)
@@ -99,16 +102,22 @@ def save_results(path: str | Path, results: dict[str, Result], attrs: dict | Non
     os.close(fd)
     try:
         with h5py.File(tmp, "w") as h5:
-            h5.attrs["schema"] = SCHEMA
-            for key, value in (attrs or {}).items():
-                h5.attrs[key] = json.dumps(value, default=_jsonable)
-            for name, res in results.items():
-                res._write(h5.create_group(name))
+            yield h5
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return path
+
+
+def save_results(path: str | Path, results: dict[str, Result], attrs: dict | None = None) -> Path:
+    """Write several named results to one HDF5 file, atomically (temporary file + rename)."""
+    with atomic_h5(path) as h5:
+        h5.attrs["schema"] = SCHEMA
+        for key, value in (attrs or {}).items():
+            h5.attrs[key] = json.dumps(value, default=_jsonable)
+        for name, res in results.items():
+            res._write(h5.create_group(name))
+    return Path(path)
 
 
 def load_results(path: str | Path) -> dict[str, Result]:

@@ -139,14 +139,15 @@ def maximise(what, i, s0, s1, H, ru, rv, ra, P, m):
 
 
 @njit(cache=True, nogil=True)
-def _refine(what, i, sp, sm, sc, rstep, dt, ru, rv, ra, P, m, peak, peak_t):
-    """Refine a sampled local maximum at slot sm over the intervals (sp, sm) and (sm, sc); raise the peak."""
+def _refine(what, q, c, sp, sm, sc, rstep, dt, ru, rv, ra, P, m, peak, peak_t):
+    """Refine a sampled local maximum at slot sm of bead or contact c over the intervals (sp, sm) and
+    (sm, sc); raise its running peak peak[q] (and peak_t[q])."""
     for s0, s1 in ((sp, sm), (sm, sc)):
         H = (rstep[s1] - rstep[s0]) * dt
-        x, t = maximise(what, i, s0, s1, H, ru, rv, ra, P, m)
-        if x > peak[i]:
-            peak[i] = x
-            peak_t[i] = rstep[s0] * dt + t * H
+        x, t = maximise(what, c, s0, s1, H, ru, rv, ra, P, m)
+        if x > peak[q]:
+            peak[q] = x
+            peak_t[q] = rstep[s0] * dt + t * H
 
 
 @njit(cache=True, nogil=True)
@@ -180,26 +181,15 @@ def sample(step, dt, ub, vb, ab, P, m, ring, rstep, count, rtot, tot, do_force, 
         for j in range(n):
             y = rtot[sm, j]
             if y > rtot[sp, j] and y >= rtot[s, j] and y >= 0.5 * peak_f[j]:
-                _refine(TOTAL, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_f, peak_t)
+                _refine(TOTAL, j, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_f, peak_t)
     if do_ke:
         for j in range(n):
             e_p, e_m, e_c = rv[sp, j] * rv[sp, j], rv[sm, j] * rv[sm, j], rv[s, j] * rv[s, j]
             if e_m > e_p and e_m >= e_c and 0.5 * m[j] * e_m >= 0.5 * peak_ke[j]:
-                _refine(KE, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_ke, ke_t)
+                _refine(KE, j, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_ke, ke_t)
     if do_pc:
         what = CONTACT2 if pc_second else CONTACT
         for q in range(pc_idx.shape[0]):
             y = rpc[sm, q]
             if y > rpc[sp, q] and y >= rpc[s, q] and y >= 0.5 * peak_c[q]:
-                _refine_contact(what, q, pc_idx[q], sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_c, peak_ct)
-
-
-@njit(cache=True, nogil=True)
-def _refine_contact(what, q, c, sp, sm, sc, rstep, dt, ru, rv, ra, P, m, peak, peak_t):
-    """:func:`_refine` for observed contact q (contact index c)."""
-    for s0, s1 in ((sp, sm), (sm, sc)):
-        H = (rstep[s1] - rstep[s0]) * dt
-        x, t = maximise(what, c, s0, s1, H, ru, rv, ra, P, m)
-        if x > peak[q]:
-            peak[q] = x
-            peak_t[q] = rstep[s0] * dt + t * H
+                _refine(what, q, pc_idx[q], sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_c, peak_ct)

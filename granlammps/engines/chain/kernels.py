@@ -32,7 +32,7 @@ import numpy as np
 
 from granlammps.engines.chain import hermite
 from granlammps.engines.chain.events import refined_step
-from granlammps.engines.chain.kernels_base import AVAILABLE, accel, njit  # noqa: F401  (AVAILABLE: public)
+from granlammps.engines.chain.kernels_base import AVAILABLE, accel, njit  # noqa: F401 (AVAILABLE: public)
 from granlammps.engines.chain.kernels_base import exact_overlap
 from granlammps.engines.chain.schemes import step as scheme_step
 

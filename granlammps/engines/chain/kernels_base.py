@@ -61,21 +61,30 @@ def accel(us, P, f, f2, acc):
     if P[7]:
         _accel_exact(us, P, f, f2, acc)
         return
-    k, d0, has2, k2, d02, load, inv_m = P[0], P[1], P[2], P[3], P[4], P[5], P[6]
+    k, d0, has2, k2, d02 = P[0], P[1], P[2], P[3], P[4]
     n = us.shape[0]
     for c in range(n - 1):
         d = us[c] - us[c + 1] + d0[c]
         d = d if d > 0.0 else 0.0
         f[c] = math.sqrt(d) * d * k[c]
-    acc[0] = -f[0]
-    for i in range(1, n - 1):
-        acc[i] = f[i - 1] - f[i]
-    acc[n - 1] = f[n - 2]
     if has2:
         for c in range(n - 2):
             d = us[c] - us[c + 2] + d02[c]
             d = d if d > 0.0 else 0.0
             f2[c] = math.sqrt(d) * d * k2[c]
+    _assemble(P, f, f2, acc)
+
+
+@njit(cache=True, nogil=True)
+def _assemble(P, f, f2, acc):
+    """acc [m/s^2] from the contact forces f (and f2) [N], the end load and the masses of P."""
+    has2, load, inv_m = P[2], P[5], P[6]
+    n = acc.shape[0]
+    acc[0] = -f[0]
+    for i in range(1, n - 1):
+        acc[i] = f[i - 1] - f[i]
+    acc[n - 1] = f[n - 2]
+    if has2:
         for c in range(n - 2):
             acc[c + 2] += f2[c]
         for c in range(n - 2):
@@ -89,24 +98,13 @@ def accel(us, P, f, f2, acc):
 @njit(cache=True, nogil=True)
 def _accel_exact(us, P, f, f2, acc):
     """:func:`accel` under the exact-geometry law (same assembly of the forces into acc)."""
-    k, has2, k2, load, inv_m = P[0], P[2], P[3], P[5], P[6]
+    k, has2, k2 = P[0], P[2], P[3]
     G = P[8]
     ell, h, D, ell2, h2, D2 = G[0], G[1], G[2], G[3], G[4], G[5]
     n = us.shape[0]
     for c in range(n - 1):
         f[c] = exact_force(us[c] - us[c + 1], k[c], ell[c], h[c], D[c])
-    acc[0] = -f[0]
-    for i in range(1, n - 1):
-        acc[i] = f[i - 1] - f[i]
-    acc[n - 1] = f[n - 2]
     if has2:
         for c in range(n - 2):
             f2[c] = exact_force(us[c] - us[c + 2], k2[c], ell2[c], h2[c], D2[c])
-        for c in range(n - 2):
-            acc[c + 2] += f2[c]
-        for c in range(n - 2):
-            acc[c] -= f2[c]
-    acc[0] += load
-    acc[n - 1] -= load
-    for i in range(n):
-        acc[i] *= inv_m[i]
+    _assemble(P, f, f2, acc)
