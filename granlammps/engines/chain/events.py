@@ -9,7 +9,7 @@ on the cubic Hermite interpolant of each such overlap (delta, delta' at both
 ends of the trial step, bisection to ~1e-15 of the step), and the step is cut
 there into intervals.  An interval whose closed side touches a crossing (after a
 closing, before an opening) is covered by ``GRADE_M`` substeps graded
-geometrically towards it, sizes L ((j/M)^g - ((j-1)/M)^g) with g = ``GRADE_G``;
+towards it as a power law, sizes L ((j/M)^g - ((j-1)/M)^g) with g = ``GRADE_G``;
 others by one substep.  The first step after the impact is graded this way too
 (contact 0 closes at t = 0).  Steps with more than ``cap`` crossings are not
 redone (a coarse step in a chattering region cannot trigger thousands of substeps);
@@ -23,7 +23,8 @@ from granlammps.engines.chain.hermite import cubic
 from granlammps.engines.chain.kernels_base import accel, exact_overlap, njit
 from granlammps.engines.chain.schemes import step
 
-#: substeps per graded interval, and their grading exponent (measured choice: benchmarks/README.md)
+#: substeps per graded interval and their grading exponent (on a 60-bead ordered chain, M = 8 or g = 3
+#: changed the peak-force errors by < 10 %: what error is left lies outside the redone steps)
 GRADE_M, GRADE_G = 4, 2.0
 #: most crossings a step may have and still be redone
 CAP = 4

@@ -112,6 +112,7 @@ class Recorder:
         self.rtot = np.zeros((B, 3, N))
         self.rpc = np.zeros((B, 3, npc))
         self.ke_t = np.zeros((B, N))
+        self._params = None  # each chain's parameter tuple, built at the first sample (NumPy path only)
 
     def _due(self, kind: str, step: int) -> int | None:
         """Row of ``kind``'s arrays to write at ``step``, or None (advances the observer's counter)."""
@@ -179,7 +180,7 @@ class Recorder:
         tot = np.zeros(s.shape) if tot is None else tot
         f2 = forces.f2 if s.k2 is not None else flat
         no_idx = np.zeros(0, np.int64)
-        if not hasattr(self, "_params"):
+        if self._params is None:
             self._params = [s.params(b) for b in range(s.shape[0])]
         for b in range(s.shape[0]):
             P = self._params[b]
