@@ -5,9 +5,10 @@ A batch of B chains of N beads is integrated at once (arrays B x N, see
 are measured from the reference state.  :func:`integrate` records what the
 observers ask for, each at its own trigger's steps.
 
-Integrators (:mod:`~granlammps.engines.chain.schemes`): "rk4", classical RK4 (four
-force evaluations per step); "rkn4", the three-stage Runge-Kutta-Nystrom method of
-order 4; "bm6", the symplectic SRKN_6^b of Blanes & Moan (order 4, six evaluations);
+Integrators (:mod:`~granlammps.engines.chain.schemes`): "bm6" (the default), the
+symplectic SRKN_6^b of Blanes & Moan (order 4, six evaluations, about RK4's cost per
+step); "rk4", classical RK4 (four force evaluations per step); "rkn4", the three-stage
+Runge-Kutta-Nystrom method of order 4;
 "verlet", velocity Verlet, the scheme of LAMMPS' ``fix nve`` (order 2, one evaluation).
 ``refine``: contact-event refinement (:mod:`~granlammps.engines.chain.events`), the
 steps in which a contact opens or closes redone with substeps landing on the event,
@@ -15,7 +16,7 @@ without which no scheme keeps its order through the Hertz onset.  ``hermite``: p
 read between samples (:mod:`~granlammps.engines.chain.hermite`) rather than the
 largest sample.  The measured errors and costs: benchmarks/README.md.
 
-Kernels: "numpy" is the reference loop of :mod:`~granlammps.engines.chain.reference`
+Kernels: "numpy" is the reference loop of :mod:`~granlammps.engines.chain.reference_loops`
 (one Python iteration per step); "numba" the compiled loop of
 :mod:`~granlammps.engines.chain.kernels` (same arithmetic, bit-identical arrays,
 ~10-50x faster, history samples written inside the loop); "auto" takes numba
