@@ -66,7 +66,7 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
     rec = Recorder(system, dt, steps, observers, hermite=hermite)
     u = np.zeros(system.shape)
     v = system.v0.copy()
-    bar = _progress(steps, progress, integrator)
+    bar = _progress(steps, dt, progress, integrator)
     counters = np.zeros((system.shape[0], 3), np.int64)
     if kernel == "numba":
         _compiled(system, dt, steps, integrator, rec, u, v, bar, refine, counters)
@@ -130,11 +130,10 @@ def _event_tol(system: ChainSystem, dt: float) -> float:
     return events.TOL_REL * float(dt) * v_scale
 
 
-def _progress(steps: int, progress, integrator: str):
-    """A tqdm bar for long runs (auto: only on a terminal, only above 1e5 steps)."""
+def _progress(steps: int, dt: float, progress, integrator: str):
+    """A bar for long runs (auto: only on a terminal, only above 1e5 steps): steps, simulated time, ETA."""
     if progress is False or (progress is None and steps < 100_000):
         return None
-    from tqdm import tqdm
+    from granlammps.progress import sim_time_bar
 
-    return tqdm(total=steps, unit="step", desc=f"chain {integrator}", disable=None if progress is None else False)
-
+    return sim_time_bar(steps, dt, f"chain {integrator}", progress)
