@@ -96,14 +96,14 @@ def functionals(t, totals, energy):
     return np.array(peaks[:-1]), float(times[-1]), drift
 
 
-def run_chain(scene, duration, probes, far, dt, kernel="numba", scheme="rk4"):
+def run_chain(scene, duration, probes, far, dt, kernel="numba", scheme="rk4", refine=False):
     every = int(round(SAMPLE_S / dt))
     assert abs(every * dt - SAMPLE_S) < 1e-9 * SAMPLE_S, (dt, SAMPLE_S)
     beads, contacts = _contacts(probes, far)
     obs = (ContactForce(Every(every), contacts=tuple(contacts)), Energy(Every(every)))
     steps = int(round(duration / dt))
     go = lambda n_steps: granlammps.run(replace(scene, dt=dt, steps=n_steps, observers=obs), "chain",  # noqa: E731
-                                        integrator=scheme, kernel=kernel, progress=False)
+                                        integrator=scheme, kernel=kernel, refine=refine, progress=False)
     go(2 * every)  # compile / warm up
     t0 = time.perf_counter()
     out = go(steps)
@@ -218,13 +218,15 @@ def run_dop853(scene, duration, probes, far, rtol):
     return wall, functionals(sol.t, tot, ke + pe), int(sol.nfev)
 
 
-def sampling_error(scene, duration, probes, dt, ks):
-    """Relative error of the running peak force at the probes, sampled every k steps, against k = 1."""
+def sampling_error(scene, duration, probes, dt, ks, hermite=False):
+    """Relative error of the running peak force at the probes, sampled every k steps, against k = 1 (the
+    largest sample, or with ``hermite`` the peak read between samples)."""
     steps = int(round(duration / dt))
     ref = None
     out = {}
     for k in ks:
-        r = granlammps.run(replace(scene, dt=dt, steps=steps, observers=(PeakForce(Every(k)),)), "chain")
+        r = granlammps.run(replace(scene, dt=dt, steps=steps, observers=(PeakForce(Every(k)),)), "chain",
+                           hermite=hermite)
         pf = r["peak_force"][0][probes]
         if ref is None:
             ref = pf

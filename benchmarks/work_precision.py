@@ -29,13 +29,19 @@ import _engines as E  # noqa: E402
 from granlammps.physics import timestep
 
 TARGET = 1e-4  # peak-force error at which speeds are compared
+TARGET_2 = 1e-6  # and a tighter one
 ORDER_KEY = {"peak_force_rel_err": "peak_force", "arrival_rel_err": "arrival", "energy_rel_drift": "energy"}
 LADDERS = {
     "quick": {"chain_rk4": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7], "lammps_verlet": [8e-7, 4e-7, 2e-7, 1e-7],
+              "chain_rk4_refine": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7], "chain_bm6": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7],
+              "chain_bm6_refine": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7],
               "chain_verlet": [8e-7, 4e-7, 2e-7, 1e-7],
               "dop853": [1e-3, 1e-4, 1e-5, 1e-7, 1e-9], "dop853_random": [1e-3, 1e-4, 1e-5, 1e-6],
               "random_ref_dt": 3.125e-8, "sampling_k": [1, 2, 4, 8, 16, 32, 64]},
     "full": {"chain_rk4": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7, 6.25e-8],
+             "chain_rk4_refine": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7, 6.25e-8],
+             "chain_bm6": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7],
+             "chain_bm6_refine": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7],
              "chain_verlet": [8e-7, 4e-7, 2e-7, 1e-7, 5e-8, 2.5e-8],
              "lammps_verlet": [8e-7, 4e-7, 2e-7, 1e-7, 5e-8, 2.5e-8],
              "dop853": [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
@@ -43,6 +49,9 @@ LADDERS = {
              "sampling_k": [1, 2, 4, 8, 16, 32, 64, 128]},
 }
 REF_RTOL, CHECK_RTOL = 1e-12, 1e-11
+#: the chain engine's runs: (name, scheme, contact-event refinement)
+CHAIN_RUNS = (("chain_rk4", "rk4", False), ("chain_verlet", "verlet", False), ("chain_rk4_refine", "rk4", True),
+              ("chain_bm6", "bm6", False), ("chain_bm6_refine", "bm6", True))
 N_BEADS = 1000
 
 
@@ -115,12 +124,13 @@ def run_problem(eps, ladder, outdir, log):
         reference = {"method": "chain RK4", "dt": dt_ref, "wall_s": ref_wall, "check": f"dt {2 * dt_ref:g}"}
         tolerances = ladder["dop853_random"]
     ref_acc = errors(check, ref)
-    engines = {"chain_rk4": [], "chain_verlet": [], "lammps_verlet": [], "dop853": []}
-    for scheme in ("rk4", "verlet"):
-        for dt in ladder[f"chain_{scheme}"]:
-            wall, funcs, steps = timed(E.run_chain, scene, duration, probes, far, dt, "numba", scheme)
-            engines[f"chain_{scheme}"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
-            log(f"  chain {scheme:6s} dt={dt:.3g}: {wall:.3f} s  {engines[f'chain_{scheme}'][-1]}")
+    engines = {name: [] for name, _, _ in CHAIN_RUNS}
+    engines.update(lammps_verlet=[], dop853=[])
+    for name, scheme, refine in CHAIN_RUNS:
+        for dt in ladder[name]:
+            wall, funcs, steps = timed(E.run_chain, scene, duration, probes, far, dt, "numba", scheme, refine)
+            engines[name].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
+            log(f"  {name:17s} dt={dt:.3g}: {wall:.3f} s  {engines[name][-1]}")
     for dt in ladder["lammps_verlet"]:
         wall, funcs, steps = timed(E.run_lammps, scene, duration, probes, far, dt, outdir / "lammps_wp")
         engines["lammps_verlet"].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
@@ -144,7 +154,7 @@ def run_problem(eps, ladder, outdir, log):
         }
     walls = {name: wall_at_error(rows, TARGET) for name, rows in engines.items()}
     # the chain solver's time at the target: RK4 (the contract's scheme), and its faster scheme there
-    best = min(("chain_rk4", "chain_verlet"), key=lambda k: walls[k][0])
+    best = min((name for name, _, _ in CHAIN_RUNS), key=lambda k: walls[k][0])
     speed = {
         "target_peak_force_rel_err": TARGET,
         "wall_s_at_target": {k: w for k, (w, _) in walls.items()},
@@ -155,6 +165,14 @@ def run_problem(eps, ladder, outdir, log):
         "lammps_verlet_vs_best_chain": walls["lammps_verlet"][0] / walls[best][0],
         "dop853_vs_best_chain": walls["dop853"][0] / walls[best][0],
     }
+    # the same at a second, tighter target (issue 16 asks for both)
+    w6 = {name: wall_at_error(rows, TARGET_2) for name, rows in engines.items()}
+    best6 = min((name for name, _, _ in CHAIN_RUNS), key=lambda k: w6[k][0])
+    speed["at_second_target"] = {
+        "target_peak_force_rel_err": TARGET_2, "wall_s": {k: w for k, (w, _) in w6.items()},
+        "extrapolated": {k: x for k, (_, x) in w6.items()}, "chain_best_scheme": best6,
+        "lammps_verlet_vs_best_chain": w6["lammps_verlet"][0] / w6[best6][0],
+        "dop853_vs_best_chain": w6["dop853"][0] / w6[best6][0]}
     dt_s = timestep.suggest_dt(scene)
     at_default = {}
     for name in ("chain_rk4", "chain_verlet", "lammps_verlet"):
@@ -186,6 +204,8 @@ def plot(result, path):
     probs = [("ordered", result["ordered"]), ("random eps=0.5", result["random_eps0.5"])]
     fig, axes = plt.subplots(3, 3, figsize=(13, 11))
     styles = {"chain_rk4": ("C0", "o", "chain RK4"), "chain_verlet": ("C3", "v", "chain Verlet"),
+              "chain_rk4_refine": ("C4", "D", "chain RK4 + refine"), "chain_bm6": ("C5", "P", "chain bm6"),
+              "chain_bm6_refine": ("C6", "X", "chain bm6 + refine"),
               "lammps_verlet": ("C1", "s", "LAMMPS Verlet"),
               "dop853": ("C2", "^", "SciPy DOP853")}
     for row, (title, res) in enumerate(probs):
@@ -248,9 +268,11 @@ def main(argv=None):
     scene, duration, probes, _ = E.problem(N_BEADS, 0.0)
     dt_s = 1.25e-7
     samp = E.sampling_error(scene, duration, probes, dt_s, ladder["sampling_k"])
+    herm = E.sampling_error(scene, duration, probes, dt_s, ladder["sampling_k"], hermite=True)
     result["sampling_error"] = {"dt": dt_s, "k": list(samp), "peak_force_rel_err": list(samp.values()),
+                                "peak_force_rel_err_hermite": list(herm.values()),
                                 "against": "running peak sampled every step (k = 1) at the same dt"}
-    log(f"sampling error at dt={dt_s:g}: {samp}")
+    log(f"sampling error at dt={dt_s:g}: largest sample {samp}; read between samples {herm}")
     (args.out / "work_precision.json").write_text(json.dumps(result, indent=1))
     plot(result, args.out / "work_precision.png")
     sp = result["speedup_at_equal_error"]
