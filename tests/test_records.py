@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import granlammps
 import granlammps.reproduce as reproduce
 from granlammps import cli
 from granlammps.errors import ScenarioError
@@ -56,8 +57,13 @@ def test_full_run_is_recorded_with_command_commit_date_machine(tmp_path, stub):
     assert rec["command"] == f"granlammps reproduce {EID} --full --seed 7 --realizations 4,0.6=15"
     assert rec["wall_s"] == result["wall_s"] and rec["machine"]["cores"] == os.cpu_count()
     assert rec["machine"]["ranks"] == 1
-    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
-    assert rec["commit"] == (head.stdout.strip() if head.returncode == 0 else "unknown")
+    # the commit of the package that ran: HEAD when it is the top of a git work tree (an editable install),
+    # "unknown" for an installed copy (CI installs with `pip install .`)
+    pkg = Path(granlammps.__file__).resolve().parents[1]
+    top = subprocess.run(["git", "-C", str(pkg), "rev-parse", "--show-toplevel", "HEAD"], capture_output=True, text=True)
+    lines = top.stdout.split()
+    in_tree = top.returncode == 0 and len(lines) == 2 and Path(lines[0]).resolve() == pkg
+    assert rec["commit"] == (lines[1] if in_tree else "unknown")
     age = datetime.now(timezone.utc) - datetime.fromisoformat(rec["finished_utc"])
     assert 0 <= age.total_seconds() < 60
     # atomic: no temporary file left; readable by others (a shipped file)
