@@ -45,14 +45,14 @@ def batch(n_chains: int, n_beads: int):
     return (scene if n_chains == 1 else Ensemble(scene, realizations=n_chains)), (n_chains, n_beads)
 
 
-def measure(target, shape, steps, kernel, repeats):
+def measure(target, shape, steps, kernel, repeats, integrator="rk4"):
     scene = target.scene if isinstance(target, Ensemble) else target
     timed = replace(scene, steps=steps)
     timed = replace(target, scene=timed) if isinstance(target, Ensemble) else timed
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        granlammps.run(timed, "chain", kernel=kernel, progress=False)
+        granlammps.run(timed, "chain", kernel=kernel, integrator=integrator, progress=False)
         best = min(best, time.perf_counter() - t0)
     B, N = shape
     return B * N * steps / best
@@ -62,26 +62,28 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "out")
+    ap.add_argument("--integrator", default="rk4", help="chain scheme (rk4: the goal's scheme; bm6: the default)")
     args = ap.parse_args(argv)
     mode = "quick" if args.quick else "full"
     args.out.mkdir(parents=True, exist_ok=True)
     warm, shape = batch(1, 10)
-    measure(warm, shape, 10, "numba", 1)  # compile (or load) the kernel
-    result = {"mode": mode, "goal_bead_steps_per_s": GOAL, "bead_steps_per_s": {}, "numpy_bead_steps_per_s": {},
+    measure(warm, shape, 10, "numba", 1, args.integrator)  # compile (or load) the kernel
+    result = {"mode": mode, "integrator": args.integrator, "goal_bead_steps_per_s": GOAL, "bead_steps_per_s": {}, "numpy_bead_steps_per_s": {},
               "speedup_over_numpy": {}, "steps": {}}
     for name, (B, N) in CASES.items():
         target, shape = batch(B, N)
         steps = max(10, int(WORK[mode] / (B * N)))
-        fast = measure(target, shape, steps, "numba", 3)
-        ref = measure(target, shape, max(10, steps // 20), "numpy", 2)
+        fast = measure(target, shape, steps, "numba", 3, args.integrator)
+        ref = measure(target, shape, max(10, steps // 20), "numpy", 2, args.integrator)
         result["bead_steps_per_s"][name] = fast
         result["numpy_bead_steps_per_s"][name] = ref
         result["speedup_over_numpy"][name] = fast / ref
         result["steps"][name] = steps
         print(f"{name:>8}: compiled {fast:.3g} bead-steps/s, NumPy {ref:.3g}, ratio {fast / ref:.1f}, "
               f"goal {'met' if fast >= GOAL else 'NOT met'}", flush=True)
-    (args.out / "chain_throughput.json").write_text(json.dumps(result, indent=1))
-    print(f"wrote {args.out / 'chain_throughput.json'}")
+    name = "chain_throughput.json" if args.integrator == "rk4" else f"chain_throughput_{args.integrator}.json"
+    (args.out / name).write_text(json.dumps(result, indent=1))
+    print(f"wrote {args.out / name}")
 
 
 if __name__ == "__main__":
