@@ -95,12 +95,13 @@ def _run_one(scene, engine, workdir, comm, progress, integrator, kernel, count=1
     return run_chain(scene, count, start, integrator=integrator, progress=progress, **kernel)
 
 
-def _member_path(store, ens: Ensemble, engine: str, k: int) -> Path | None:
+def _member_path(store, ens: Ensemble, engine: str, k: int, options: str = "") -> Path | None:
     if store is None:
         return None
-    # keyed by the member (scene, seed, index), not by the ensemble's size: a larger ensemble reuses
-    # the members a smaller one of the same scene and seed finished
-    tag = hashlib.sha1(f"{__version__}|{engine}|{ens.scene.fingerprint()}|{ens.seed}".encode()).hexdigest()[:12]
+    # keyed by the member (scene, seed, index) and the engine's options, not by the ensemble's size: a larger
+    # ensemble reuses the members a smaller one of the same scene, seed and options finished
+    key = f"{__version__}|{engine}|{ens.scene.fingerprint()}|{ens.seed}" + (f"|{options}" if options else "")
+    tag = hashlib.sha1(key.encode()).hexdigest()[:12]
     return Path(store) / f"{ens.name}-{engine}-{tag}-m{k:04d}.h5"
 
 
@@ -110,10 +111,10 @@ def _shared(ens: Ensemble) -> set[str]:
     return set(time_axes(obs, ens.span())) | {name for name, u in units(obs).items() if u == "1"}
 
 
-def _stored(ens: Ensemble, engine: str, store, comm) -> tuple[list, dict]:
+def _stored(ens: Ensemble, engine: str, store, comm, options: str = "") -> tuple[list, dict]:
     """(member file paths, {k: Result} of the members already in ``store``); every rank of ``comm``
     follows what its rank 0 (the writer) sees."""
-    paths = [_member_path(store, ens, engine, k) for k in range(ens.realizations)]
+    paths = [_member_path(store, ens, engine, k, options) for k in range(ens.realizations)]
     found = [p is not None and p.exists() for p in paths]
     if comm is not None and comm.size > 1:
         found = comm.bcast(found if comm.rank == 0 else None, root=0)
@@ -133,7 +134,8 @@ def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integra
         res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=ens.realizations, start=0)
         res.provenance.update(members=ens.realizations, ensemble_seed=ens.seed)
         return res
-    paths, done = _stored(ens, engine, store, comm)
+    options = f"{integrator}|" + "|".join(f"{k}={v}" for k, v in sorted(kernel.items()) if k != "kernel")
+    paths, done = _stored(ens, engine, store, comm, options)
     todo = [k for k in range(ens.realizations) if k not in done]
     rank = 0 if comm is None else comm.rank
     for start, count in _contiguous(todo) if todo else ():
