@@ -113,3 +113,23 @@ def finish(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool 
         ax.set_title(title, fontsize=fontsize + 1)
     if legend:
         ax.legend(fontsize=fontsize)
+
+
+#: style of every thesis statement drawn on a figure (grey, dashed), so that ours and the thesis' read apart
+THESIS_STYLE = {"color": "0.45", "ls": "--", "lw": 1.0}
+
+
+def thesis_value(ax, value: float, label: str, axis: str = "y", band: float | None = None):
+    """Draw a thesis statement on ``ax``: a dashed line at ``value`` (horizontal for ``axis="y"``, vertical
+    for "x"), labelled "thesis: <label>", with an optional shaded band of half-width ``band`` (the
+    statement's stated or read-off uncertainty).  Returns the line."""
+    line = (ax.axhline if axis == "y" else ax.axvline)(value, label=f"thesis: {label}", **THESIS_STYLE)
+    if band is not None:
+        span = ax.axhspan if axis == "y" else ax.axvspan
+        span(value - band, value + band, color=THESIS_STYLE["color"], alpha=0.15, lw=0)
+    return line
+
+
+def thesis_points(ax, x, y, label: str):
+    """Thesis values read off a figure or table, as open grey diamonds labelled "thesis: <label>"."""
+    return ax.plot(x, y, "D", mfc="none", mec=THESIS_STYLE["color"], ms=6, label=f"thesis: {label}")[0]
