@@ -130,7 +130,7 @@ def angular_shear_velocity(ctx: Context) -> Report:
             a2.semilogy(lay[a:b], np.polyval(fit, lay[a:b]), "-", label=f"R{i + 2} (linear)")
     a2.set_xlim(0, reg["end"] + 2)
     a2.set_ylim(peaks[reg["end"]] / 3, 1.0)
-    a2.set_xlabel("layer")
+    a2.set_xlabel("layer number (0 = impacted layer)")
     a2.set_ylabel("peak x-velocity [m/s]")
     a2.legend(fontsize=6)
     a2.set_title("Fig. 4.6: regimes (rule: granlammps.analysis.regimes.shear_regimes)")
@@ -160,16 +160,16 @@ def angular_speed_force(ctx: Context) -> Report:
               "coeff_sim": coeff, "coeff_derived_normal": derived,
               "coeff_sim_over_derived": {k: c / derived for k, c in coeff.items()},
               "V_hat": vh, "F_hat": fh, **_drift_values(runs)}
-    from granlammps.plots import new_figure
+    from granlammps.plots import THESIS_STYLE, new_figure
 
     fig, (ax,) = new_figure(1, 1, width=5.5, height=4.2)
     allf = np.concatenate([fh[k] for k in fh])
     fx = np.geomspace(allf.min() / 1.5, allf.max() * 1.5, 40)
     for k in fh:
         ax.loglog(fh[k], vh[k], "o", mfc="none", label=f"theta = {k} deg")
-    ax.loglog(fx, derived * fx ** (1 / 6), "k-", lw=1, label="normal impact, (4.14)")
-    ax.set_xlabel(r"contact force amplitude $\hat F_m$")
-    ax.set_ylabel(r"wavefront speed $\hat V$")
+    ax.loglog(fx, derived * fx ** (1 / 6), **THESIS_STYLE, label="thesis: normal impact, (4.11) = (4.14)")
+    ax.set_xlabel(r"contact force amplitude $\hat F_m$ (non-dimensional, (4.13))")
+    ax.set_ylabel(r"wavefront speed $\hat V$ (non-dimensional, (4.13))")
     ax.set_title("Fig. 4.7: hexagonal 2D, oblique impact")
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -197,16 +197,16 @@ def angular_amplitude(ctx: Context) -> Report:
               "bound_holds_first_contact_theta_le_30": bool(all(s <= p for s, p, b in zip(first, pred, bound) if b)),
               "F_m0_N": f0_window, "F_m0_first_contact_N": f0_first,
               "F_m_theta_N": [r.front.amplitude for r in runs], **_drift_values(runs + [ref])}
-    from granlammps.plots import new_figure
+    from granlammps.plots import THESIS_STYLE, new_figure
 
     fig, (ax,) = new_figure(1, 1, width=5.0, height=3.8)
     tt = np.linspace(0, 90, 91)
-    ax.plot(tt, planar.amplitude_ratio(tt), "k-", lw=1, label="(4.17), derived for theta <= 30")
+    ax.plot(tt, planar.amplitude_ratio(tt), **THESIS_STYLE, label="thesis: (4.17), upper bound for theta <= 30")
     ax.plot(thetas, sim, "o", label="simulation: formed wave (fit window)")
     ax.plot(thetas, first, "s", mfc="none", label="simulation: first layer pair")
     ax.axvline(30, color="0.7", lw=0.8)
     ax.set_xlabel("impact angle theta [deg]")
-    ax.set_ylabel(r"$F_{m\theta}/F_{m0}$")
+    ax.set_ylabel(r"$F_{m\theta}/F_{m0}$ (normalised)")
     ax.set_title("Fig. 4.9: leading-pulse amplitude, hexagonal 2D, 1 m/s")
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -239,9 +239,9 @@ def angular_direction(ctx: Context) -> Report:
     fig, (ax,) = new_figure(1, 1, width=5.0, height=3.8)
     for k in sim:
         (ln,) = ax.plot(range(n_show), sim[k], "o", mfc="none", label=f"theta = {k}: simulation")
-        ax.plot(range(n_show), pred[k], "-", color=ln.get_color(), label=f"theta = {k}: (4.20)")
-    ax.set_xlabel("layer")
-    ax.set_ylabel("alpha [deg]")
+        ax.plot(range(n_show), pred[k], "--", color=ln.get_color(), label=f"thesis: theta = {k}, iteration (4.20)")
+    ax.set_xlabel("layer number (0 = impacted layer)")
+    ax.set_ylabel("direction of layer motion alpha [deg]")
     ax.set_title("Fig. 4.10: direction of layer motion")
     ax.legend(fontsize=7)
     fig.tight_layout()

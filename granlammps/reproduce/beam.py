@@ -29,7 +29,7 @@ from granlammps.analysis.sweeps import jump_side, peak, refined_peak, steady_amp
 from granlammps.engines.fem import assembly, bars, mesh, modes, newmark, q4
 from granlammps.errors import require
 from granlammps.physics.materials import EPOXY, STEEL
-from granlammps.plots import finish, new_figure
+from granlammps.plots import finish, new_figure, thesis_value
 from granlammps.reproduce import Context, Report, register
 from granlammps.results import Result, provenance
 from granlammps.scene.files import sizes
@@ -39,6 +39,9 @@ READINGS = ("on_beam", "in_channel")
 NORM_NOTE = ("d-bar = u_y(top centre) / (F_max L^3 / (192 E I)), negative downwards; t-bar = omega t; "
              "load F_max sin(omega t) along -y at the top centre; Newmark average acceleration (beta 1/4, "
              "gamma 1/2, SPEC.md's choice), Newton tol 1e-3 on ||dd||/||d||")
+#: axis labels of the normalised histories (NORM_NOTE)
+TBAR_LABEL = "t-bar = omega t (non-dimensional)"
+DBAR_LABEL = "d-bar (normalised)"
 MASS_NOTE = ("sphere mass (our choice, SPEC.md): N - 1 spheres per bar (N = 1 + dx/D), half on each top-edge "
              "node, on its x and y dofs; on_beam: the whole sphere mass, in_channel: less the epoxy displaced")
 
@@ -207,7 +210,7 @@ def beam_chain_verify(ctx: Context) -> Report:
     axes[0].plot(t_chain[::20] * 1e3, v_fem[::20], "o", ms=3, mfc="none", label="bar elements (Newmark)")
     finish(axes[0], "t [ms]", f"v of sphere {watch + 1} [m/s]", f"{n} steel spheres, D = {2e3 * radius:g} mm")
     axes[1].plot(t_chain * 1e3, (v_fem - v_chain) / np.abs(v_chain).max(), lw=1)
-    finish(axes[1], "t [ms]", "(v_bars - v_chain) / max|v_chain|", "difference", legend=False)
+    finish(axes[1], "t [ms]", "(v_bars - v_chain) / max|v_chain| (normalised)", "difference", legend=False)
     fig.tight_layout()
     notes = [f"bars of N = 2 (one contact each), node = sphere, no beam; first sphere at {v_imp} m/s; "
              f"Newmark dt {sz['fem_dt_s']} s, chain engine dt {sz['chain_dt_s']} s; sphere {watch + 1} (index {watch})"]
@@ -359,7 +362,9 @@ def _linear_verify_figure(sz, fem_hz, eb, timo, mesh_dep, cant: Result):
     bending = np.asarray(fem_hz[: len(eb)])
     axes[0].plot(i, bending / np.asarray(eb), "o-", label="Q4 FEM / Euler-Bernoulli")
     axes[0].plot(i, np.asarray(timo) / np.asarray(eb), "s--", label="Timoshenko / Euler-Bernoulli")
-    finish(axes[0], "mode", "frequency ratio",
+    axes[0].set_xticks(i)
+    thesis_value(axes[0], 1.0, "Q4 FEM above Euler-Bernoulli (ratio > 1)")
+    finish(axes[0], "mode number", "frequency / Euler-Bernoulli (normalised)",
            "clamped-clamped; first mode by mesh: " + ", ".join(f"{k} {v:.2f} Hz" for k, v in mesh_dep.items()),
            fontsize=7)
     t = cant["time"]
@@ -416,7 +421,7 @@ def _convergence_figure(sz, runs, freq, dts, dt_mesh):
                             (axes[2], [f"dt{h:g}" for h in dts], f"dt, {dt_mesh} mesh")):
         for k in keys:
             ax.plot(omega * runs[k]["time"], runs[k]["dbar"], lw=0.9, label=k.replace("mesh", "").replace("dt", "dt "))
-        finish(ax, "t-bar = omega t", "d-bar", f"{freq:g} Hz: {title}", fontsize=7)
+        finish(ax, TBAR_LABEL, DBAR_LABEL, f"{freq:g} Hz: {title}", fontsize=7)
     fig.tight_layout()
     return fig
 
@@ -532,7 +537,7 @@ def _curve_result(s: dict, label: str) -> Result:
 def _history_axes(ax, res: Result, freq: float, title: str):
     omega = 2 * np.pi * freq
     ax.plot(omega * res["time"], res["dbar"], lw=0.6)
-    finish(ax, "t-bar = omega t", "d-bar", title, legend=False, fontsize=7)
+    finish(ax, TBAR_LABEL, DBAR_LABEL, title, legend=False, fontsize=7)
 
 
 def _bookkeeping(sweeps: dict, ctx: Context) -> dict:
@@ -562,7 +567,7 @@ def beam_linear_sweep(ctx: Context) -> Report:
     fig, axes = new_figure(2, 1, width=5.0, height=3.4)
     axes[0].plot(s["freqs"], s["amps"], "o-", ms=3, lw=0.8)
     axes[0].axvline(s["mode_hz"], ls=":", color="gray", label=f"first mode {s['mode_hz']:.2f} Hz")
-    finish(axes[0], "f [Hz]", "max d-bar (half peak-to-peak)", f"linear beam, {sz['duration_s']} s runs")
+    finish(axes[0], "f [Hz]", "max d-bar, half peak-to-peak (normalised)", f"linear beam, {sz['duration_s']} s runs")
     _history_axes(axes[1], at_peak, s["peak_hz"], f"at the peak, {s['peak_hz']:.2f} Hz: grows linearly")
     fig.tight_layout()
     notes = [NORM_NOTE, "the peak of a finite undamped run lies at the first mode within ~1/(2 duration) Hz; "
@@ -615,7 +620,7 @@ def beam_embedded_sweep(ctx: Context) -> Report:
     for r, s in sweeps.items():
         axes[0].plot(s["freqs"], s["amps"], "o-", ms=2.5, lw=0.8, label=f"{r}: peak {s['peak_hz']:.2f} Hz")
         axes[0].axvline(s["mode_hz"], ls=":", lw=0.8, color=axes[0].lines[-1].get_color())
-    finish(axes[0], "f [Hz]", "max d-bar", "beam + chain (dotted: linearised mode)", fontsize=7)
+    finish(axes[0], "f [Hz]", "max d-bar (normalised)", "beam + chain (dotted: linearised mode)", fontsize=7)
     _history_axes(axes[1], hist["at_peak"], main["peak_hz"], f"{readings[0]}, peak {main['peak_hz']:.2f} Hz")
     _history_axes(axes[2], hist["past_drop"], f_drop, f"{readings[0]}, past the drop {f_drop:.2f} Hz")
     fig.tight_layout()
@@ -649,8 +654,8 @@ def beam_precompression(ctx: Context) -> Report:
         axes[0].plot(s["freqs"], s["amps"], "o-", ms=2.5, lw=0.8, label=f"Delta {key[d]}: {s['peak_hz']:.2f} Hz")
         axes[1].plot(2 * np.pi * s["peak_hz"] * hist[f"at_peak_D{key[d]}"]["time"],
                      hist[f"at_peak_D{key[d]}"]["dbar"], lw=0.5, label=f"Delta {key[d]}")
-    finish(axes[0], "f [Hz]", "max d-bar", f"precompression Delta = delta0 / R ({reading})", fontsize=7)
-    finish(axes[1], "t-bar = omega t", "d-bar", "at each peak", fontsize=7)
+    finish(axes[0], "f [Hz]", "max d-bar (normalised)", f"precompression Delta = delta0 / R ({reading})", fontsize=7)
+    finish(axes[1], TBAR_LABEL, DBAR_LABEL, "at each peak", fontsize=7)
     fig.tight_layout()
     results = {f"curve_D{key[d]}": _curve_result(s, f"D{key[d]}") for d, s in sweeps.items()} | hist
     notes = [NORM_NOTE, MASS_NOTE, "precompression (SPEC.md's reading): F = K (N-1)^-3/2 <u1 - u2 + (N-1) delta0>^1.5, "

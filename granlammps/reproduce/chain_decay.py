@@ -23,7 +23,7 @@ from granlammps.analysis.windows import Window
 from granlammps.scene.random_chain import RandomChain, chains_for, family_settings, family_size
 from granlammps.observe import ContactForce, Energy, Every, PeakForce
 from granlammps.physics.materials import STEEL
-from granlammps.plots import decay_profiles, new_figure, series
+from granlammps.plots import decay_profiles, new_figure, series, thesis_value
 from granlammps.reproduce import Context, Report, register
 from granlammps.scene.chain import ChainScene
 
@@ -102,15 +102,16 @@ def chain_solitary(ctx: Context) -> Report:
     fig, (a1, a2, a3) = new_figure(3, 1, width=5)
     a1.plot(scene.positions, res["peak_force"][0], lw=1, label="F_m total (2.3)")
     a1.axhline(values["contact_force_N"], ls="--", c="k", lw=0.8, label="contact-force amplitude")
+    thesis_value(a1, 1.4 * values["contact_force_N"], "total ~ 1.4 x contact amplitude")
     a1.set_xlabel("bead position x [m]"), a1.set_ylabel("peak force [N]"), a1.legend(fontsize=7)
     t = res["time"] * 1e3
     for j in range(0, len(res["contact_index"]), max(1, len(res["contact_index"]) // 5)):
         a2.plot(t, res["contact_force"][0][:, j], lw=0.8, label=f"contact {res['contact_index'][j]}")
-    a2.set_xlabel("time t [ms]"), a2.set_ylabel("contact force [N]"), a2.legend(fontsize=6)
+    a2.set_xlabel("time t [ms]"), a2.set_ylabel("contact force [N]"), a2.legend(fontsize=7)
     C = scene.impact_energy
     a3.plot(t, res["ke"][0] / C, label="KE/C"), a3.plot(t, res["pe"][0] / C, label="PE/C")
-    a3.axhline(5 / 9, ls="--", c="k", lw=0.7), a3.axhline(4 / 9, ls=":", c="k", lw=0.7)
-    a3.set_xlabel("time t [ms]"), a3.set_ylabel("energy / impact energy"), a3.legend(fontsize=7)
+    thesis_value(a3, 5 / 9, "mean KE/C = 5/9"), thesis_value(a3, 4 / 9, "mean PE/C = 4/9")
+    a3.set_xlabel("time t [ms]"), a3.set_ylabel("energy / impact energy (normalised)"), a3.legend(fontsize=7)
     fig.tight_layout()
     thesis = {"A_theory": values["A_theory"], "A_rel_diff": 0.07, "width_diameters": 5.0,
               "ke_mean_fraction": 5 / 9, "pe_mean_fraction": 4 / 9, "total_over_contact": 1.4}
@@ -125,14 +126,25 @@ def _decay_report(ctx, cases, which: str, prop="mass"):
     key_fit = (lambda f: f.fit_F) if which == "F" else (lambda f: f.fit_K)
     prof = (lambda f: f.force) if which == "F" else (lambda f: f.ke)
     fig, axes = new_figure(2, 1, width=5.5)
-    label = "F_m / F0" if which == "F" else "K_m / K0"
+    label = "F_m / F0 (normalised)" if which == "F" else "K_m / K0 (normalised)"
     fits = [c.fit for c in runs]
     for ax, loglog in zip(axes, (False, True)):
         decay_profiles(fits[0].x, {f.key: prof(f) for f in fits}, {f.key: key_fit(f) for f in fits},
                        ax=ax, loglog=loglog, ylabel=label)
+    if which == "K":
+        _thesis_ke_from_force(axes, fits[-1])
     axes[0].set_title(f"regime I (semi-log), random {prop}"), axes[1].set_title("regime II (log-log)")
     fig.tight_layout()
     return runs, fig
+
+
+def _thesis_ke_from_force(axes, fit: ProfileFits):
+    """Draw (2.5)'s K_m/K0 = (F_m/F0)^(5/3) from the force profile of ``fit`` (figure only)."""
+    pos = fit.x > 0
+    for ax in axes:
+        ax.plot(fit.x[pos], fit.force[pos] ** (5 / 3), c="0.45", ls="--", lw=1.0,
+                label=f"thesis: K ~ F^(5/3), {fit.key} (2.5)")
+        ax.legend(fontsize=7, ncol=2)
 
 
 @register("chain-decay-force")
@@ -180,11 +192,13 @@ def chain_alpha_vs_eps(ctx: Context) -> Report:
     series({k: e for k in ("F uniform", "F normal", "K uniform", "K normal")},
            {"F uniform": vals["alpha_F_uniform"], "F normal": vals["alpha_F_normal"],
             "K uniform": vals["alpha_K_uniform"], "K normal": vals["alpha_K_normal"]},
-           ax=a1, xlabel="randomness eps", ylabel="decay rate alpha [1/m]")
-    a1.axvline(vals["eps_c"], ls=":", c="k", lw=0.8)
+           ax=a1, xlabel="randomness eps (non-dimensional)", ylabel="decay rate alpha [1/m]")
+    a1.axvline(vals["eps_c"], ls=":", c="k", lw=0.8, label="eps_c (ours)")
+    a1.legend(fontsize=7)
     ratio = {d: [alpha(c.fit.fit_K) / alpha(c.fit.fit_F) for c in scan[d]] for d in scan}
-    series({d: eps for d in ratio}, ratio, ax=a2, xlabel="randomness eps", ylabel="alpha_K / alpha_F")
-    a2.axhline(5 / 3, ls="--", c="k", lw=0.8)
+    series({d: eps for d in ratio}, ratio, ax=a2, xlabel="randomness eps (non-dimensional)",
+           ylabel="alpha_K / alpha_F (non-dimensional)")
+    thesis_value(a2, 5 / 3, "alpha_K/alpha_F = 5/3 (2.5)"), a2.legend(fontsize=7)
     fig.tight_layout()
     notes = [RULE_NOTE, "eps_c: the quadratic a eps^2 fitted to eps <= 0.3 meets the plateau (mean alpha_F of the "
              "three largest eps, uniform); beta_F, beta_K: means over cases with an accepted regime II"]
@@ -204,7 +218,7 @@ def chain_force_vs_eps(ctx: Context) -> Report:
     vals["bead_index_used"] = beads
     fig, (ax,) = new_figure(1, 1, width=5.5)
     series({f"bead {b}": eps for b in beads}, {f"bead {b}": vals[f"bead{b}"] for b in beads}, ax=ax,
-           xlabel="randomness eps (uniform mass)", ylabel="F_m / F0", logy=True)
+           xlabel="randomness eps (uniform mass, non-dimensional)", ylabel="F_m / F0 (normalised)", logy=True)
     fig.tight_layout()
     notes = ["beads counted from the interface (1 = first random bead)"]
     if ctx.quick:
@@ -232,8 +246,8 @@ def chain_velocity_scaling(ctx: Context) -> Report:
     for k in ("0.3U", "0.9U"):
         if k in per_bead:
             ax.plot(x, per_bead[k], lw=1, label=f"eps = {k[:-1]}")
-    ax.axhline(10**1.2, ls="--", c="k", label="10^(6/5)")
-    ax.set_xlabel("distance from the interface x [m]"), ax.set_ylabel("F_m(10 m/s) / F_m(1 m/s)")
+    thesis_value(ax, 10**1.2, "10^(6/5) ~ 15.85 (2.10)")
+    ax.set_xlabel("distance from the interface x [m]"), ax.set_ylabel("F_m(10 m/s) / F_m(1 m/s) (non-dimensional)")
     ax.legend(fontsize=8), fig.tight_layout()
     notes = ["Hertz chains without precompression are scale invariant (u -> a u, t -> a^(-1/4) t): the ratio is "
              "exact; the run length and dt (from the contact duration) scale with V0^(-1/5), so it holds to "
@@ -295,7 +309,7 @@ def chain_alpha_sources(ctx: Context) -> Report:
         results.update(_results(runs))
     fig, (ax,) = new_figure(1, 1, width=5.5)
     series({p: vals["eps"] for p in ("mass", "E", "radius")}, {p: vals[f"alpha_F_{p}"] for p in ("mass", "E", "radius")},
-           ax=ax, xlabel="randomness eps (uniform)", ylabel="decay rate alpha_F [1/m]")
+           ax=ax, xlabel="randomness eps (uniform, non-dimensional)", ylabel="decay rate alpha_F [1/m]")
     fig.tight_layout()
     vals["run_lengths_over_ordered_travel"] = {f"{c.chain.prop}-{c.chain.key}": _run_lengths(c.result) for c in allruns}
     return Report(values=json_safe(vals), results=results, figures={"alpha_sources": fig},

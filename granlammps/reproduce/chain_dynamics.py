@@ -16,7 +16,7 @@ from granlammps.analysis.values import json_safe
 from granlammps.analysis.windows import Window
 from granlammps.scene.random_chain import RandomChain, chains_for, family_settings, family_size
 from granlammps.observe import Energy, Every, PeakForce
-from granlammps.plots import new_figure, series
+from granlammps.plots import new_figure, series, thesis_points, thesis_value
 from granlammps.reproduce import Context, Report, register
 from granlammps.theory import random_chain as theory
 
@@ -75,16 +75,16 @@ def chain_snapshots(ctx: Context) -> Report:
         ax.plot(x[tr.max_bead[j]], tr.max_force[j], "k^", ms=5, label="global maximum")
         ax.set_title(f"t = {res['time'][j] * 1e3:.3g} ms" + ("" if not ctx.quick else f" (thesis {tm} ms)"), fontsize=8)
         ax.set_xlabel("x [m]"), ax.set_ylabel("F [N]")
-    axes[0].legend(fontsize=6)
+    axes[0].legend(fontsize=7)
     t_ms = res["time"] * 1e3
     axes[6].plot(x[tr.lead_bead], t_ms, lw=1, label="leading pulse")
     axes[6].plot(x[tr.max_bead], t_ms, ".", ms=1.5, label="global maximum")
-    axes[6].set_xlabel("x [m]"), axes[6].set_ylabel("t [ms]"), axes[6].legend(fontsize=6)
+    axes[6].set_xlabel("x [m]"), axes[6].set_ylabel("t [ms]"), axes[6].legend(fontsize=7)
     axes[7].semilogy(t_ms, tr.lead_force, label="leading pulse")
     axes[7].semilogy(t_ms, tr.max_force, ":", label="global maximum")
     if tr.transition_index >= 0:
         axes[7].axvline(tr.transition_time * 1e3, c="k", lw=0.7)
-    axes[7].set_xlabel("t [ms]"), axes[7].set_ylabel("force [N]"), axes[7].legend(fontsize=6)
+    axes[7].set_xlabel("t [ms]"), axes[7].set_ylabel("force [N]"), axes[7].legend(fontsize=7)
     fig.tight_layout()
     values = {
         "snapshot_times_ms": [float(res["time"][j] * 1e3) for j in idx],
@@ -128,7 +128,7 @@ def chain_energy_profile(ctx: Context) -> Report:
     fig, (ax,) = new_figure(1, 1, width=6)
     ax.semilogy(x, np.maximum(e, 1e-12), lw=0.8)
     ax.axvline(x[lead], c="r", lw=0.6, ls="--", label="leading pulse")
-    ax.set_xlabel("distance from the interface x [m]"), ax.set_ylabel("energy per bead / impact energy")
+    ax.set_xlabel("distance from the interface x [m]"), ax.set_ylabel("energy per bead / impact energy (normalised)")
     ax.set_ylim(1e-8, 1), ax.legend(fontsize=7), fig.tight_layout()
     values = {"time_ms": float(res["time"][j] * 1e3), "total_fraction": float(e.sum()),
               "leading_pulse_fraction": float(e[lo:lead + pulses.LEAD_WINDOW].sum()),
@@ -170,13 +170,14 @@ def chain_arrival(ctx: Context) -> Report:
     for key in ("0.2U", "0.9U"):
         t, x, F, xs, Fs = curves[key]
         (ln,) = a1.plot(t * 1e3, x, lw=1, label=f"sim {key}")
-        a1.plot(t * 1e3, xs, "--", c=ln.get_color(), label=f"(2.12/2.14) {key}")
+        a1.plot(t * 1e3, xs, "--", c=ln.get_color(), label=f"thesis formula (2.12/2.14) {key}")
     a1.set_xlabel("time after the interface t [ms]"), a1.set_ylabel("pulse position x [m]"), a1.legend(fontsize=7)
     for key in ("0.1N", "0.2N", "0.3N", "0.4N", "0.9U"):
         t, x, F, xs, Fs = curves[key]
         (ln,) = a2.loglog(t[t > 0] * 1e3, F[t > 0], lw=1, label=f"sim {key}")
         a2.loglog(t[t > 0] * 1e3, Fs[t > 0], "--", c=ln.get_color())
-    a2.set_xlabel("time after the interface t [ms]"), a2.set_ylabel("F_m [N] (dashed: 2.13/2.15)"), a2.legend(fontsize=7)
+    a2.set_xlabel("time after the interface t [ms]"), a2.set_ylabel("F_m [N] (dashed: thesis formula 2.13/2.15)")
+    a2.legend(fontsize=7)
     fig.tight_layout()
     values = {"arrival_rms_rel_err": arr, "amplitude_rms_rel_err": amp, "A_total_used": A,
               "fits": {fc.key: fc.fit_F.as_dict() for fc in fits}}
@@ -206,8 +207,10 @@ def chain_ensemble_energy(ctx: Context) -> Report:
         (ln,) = ax.plot(tau, ke, lw=0.8, label=f"KE eps={c.eps:g}")
         ax.plot(tau, pe, ":", lw=0.8, c=ln.get_color())
         means[f"{c.eps:g}"] = energetics.time_means(r["time"], ke, pe, 1.0, 0.0, travel)
-    ax.set_xlabel("normalised time tau = (k0 sqrt(R0)/m0)^(1/2) t"), ax.set_ylabel("ensemble energy / impact energy")
-    ax.legend(fontsize=6, ncol=2), fig.tight_layout()
+    thesis_value(ax, 5 / 9, "eps = 0 KE time mean 5/9"), thesis_value(ax, 4 / 9, "eps = 0 PE time mean 4/9")
+    ax.set_xlabel("normalised time tau = (k0 sqrt(R0)/m0)^(1/2) t")
+    ax.set_ylabel("ensemble energy / impact energy (normalised)")
+    ax.legend(fontsize=7, ncol=2), fig.tight_layout()
     values = {"eps": [c.eps for c in chains], "ke_time_mean": [means[f"{c.eps:g}"][0] for c in chains],
               "pe_time_mean": [means[f"{c.eps:g}"][1] for c in chains]}
     return Report(values=json_safe(values), thesis={"ke_time_mean_eps0": 5 / 9, "pe_time_mean_eps0": 4 / 9},
@@ -232,8 +235,9 @@ def chain_virial_sums(ctx: Context) -> Report:
     fig, (ax,) = new_figure(1, 1, width=5.5)
     e = [c.eps for c in chains]
     series({"T_sum / MC": e, "V_sum / MC": e}, {"T_sum / MC": T, "V_sum / MC": V}, ax=ax,
-           xlabel="randomness eps (uniform mass)", ylabel="virial sums / MC")
-    ax.axhline(5 / 9, ls="--", c="k", lw=0.6), ax.axhline(4 / 9, ls=":", c="k", lw=0.6), fig.tight_layout()
+           xlabel="randomness eps (uniform mass, non-dimensional)", ylabel="virial sums / MC (normalised)")
+    thesis_points(ax, [0.0, 0.0], [5 / 9, 4 / 9], "eps = 0: T 5/9, V 4/9")
+    ax.legend(fontsize=7), fig.tight_layout()
     values = {"eps": e, "T_sum_norm": T, "V_sum_norm": V, "virial_identity_max_rel_err": float(max(err)),
               "M_steps_travel_s": travel}
     notes = [f"M dt = travel time of the ordered wave through {chains[0].n} beads ({travel * 1e3:.3g} ms); "
@@ -263,7 +267,8 @@ def chain_random_crosscheck(ctx: Context) -> Report:
     x = chain.positions()[0]
     a1.semilogy(x, c["peak_force"][0], "-", label="chain engine"), a1.semilogy(x, lmp["peak_force"][0], "o", ms=3, mfc="none", label="LAMMPS")
     a1.set_xlabel("x [m]"), a1.set_ylabel("F_m [N]"), a1.legend(fontsize=7)
-    a2.semilogy(x, np.maximum(diff / F0, 1e-16)), a2.set_xlabel("x [m]"), a2.set_ylabel("|F_m LAMMPS - chain| / F0")
+    a2.semilogy(x, np.maximum(diff / F0, 1e-16)), a2.set_xlabel("x [m]")
+    a2.set_ylabel("|F_m LAMMPS - chain| / F0 (normalised)")
     fig.tight_layout()
     values = {"max_rel_peak_force_diff": float(diff[n_ord:].max() / F0),
               "max_rel_peak_force_diff_ordered": float(diff[:n_ord].max() / F0), "n_beads": chain.n, "dt_s": dt,

@@ -84,6 +84,7 @@ def _figure(scene, chain, lmp):
     ax1.set_title("solitary wave: chain engine (lines) vs LAMMPS (markers)")
     energy_error(chain["time"], {"chain engine": chain["ke"][0] + chain["pe"][0],
                                  "LAMMPS (velocity Verlet)": lmp["ke"][0] + lmp["pe"][0]}, ax=ax2)
+    ax2.set_ylabel("|E(t) - E(0)| / E(0) (non-dimensional)")
     ax2.set_title(f"energy error, dt = {scene.dt:.3g} s")
     peak_force_profile(scene.positions, {"chain engine": (chain["peak_force"][0], "-"),
                                          "LAMMPS": (lmp["peak_force"][0], "o")}, ax=ax3)

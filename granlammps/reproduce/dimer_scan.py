@@ -25,7 +25,7 @@ from granlammps.analysis.minima import local_minima, refine_minima
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
 from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
 from granlammps.physics.timestep import TimeStepWarning, suggest_dt
-from granlammps.plots import finish, new_figure
+from granlammps.plots import finish, new_figure, thesis_points, thesis_value
 from granlammps.reproduce import Context, Report, register
 from granlammps.results import Result
 from granlammps.scene.batch import Batch, by_step
@@ -33,6 +33,11 @@ from granlammps.scene.dimer import dimer_scene
 from granlammps.scene.files import sizes
 
 FAMILY = "dimer"
+EPS_LABEL = "eps = m2/m1 (non-dimensional)"
+ALPHA_LABEL = "alpha = 2^-1/4 K2/K1 (non-dimensional)"
+#: the thesis' solitary-wave eps at alpha = THESIS_ALPHA (SPEC.md §5), drawn on the figures for comparison
+THESIS_SW_EPS = {"SW1": 0.008, "SW6": 0.165, "SW8": 0.8}
+THESIS_ALPHA = 0.6436
 FORCE_NOTE = ("forces in units of K1 R1^1.5 (the heavy-heavy contact force is (u_i - u_{i+2})^1.5, u in R1; "
               "(5.4) as written); the thesis' Fig. 5.4 axis seems to differ by a factor near 2 (SPEC.md): the "
               "solitary-wave eps do not depend on it")
@@ -155,7 +160,8 @@ def dimer_eps_scan(ctx: Context) -> Report:
              "(--quick: eps >= 0.1) labels its first minimum by the thesis' count of the ones below it",
              "time step: the dt rule of each member (0.01 x the shortest contact time), members grouped on a "
              "2^(1/4) ladder below their own step; each group runs until its wave has passed bead 502"]
-    return Report(values=values, thesis=thesis, results=results, figures={"dimer-eps-scan": _scan_figure(eps, F, sw)},
+    return Report(values=values, thesis=thesis, results=results,
+                  figures={"dimer-eps-scan": _scan_figure(eps, F, sw, thesis)},
                   engine="chain", notes=notes)
 
 
@@ -165,19 +171,35 @@ def _missing_below(sz: dict) -> int:
     return 5 if first >= 0.1 else 0
 
 
-def _scan_figure(eps, F, sw):
+def _thesis_eps_lines(ax, named: dict, eps: np.ndarray, suffix: str = ""):
+    """The thesis' solitary-wave eps ``named`` ({"SW6": 0.165, ...}) that lie inside the grid ``eps``, as
+    vertical thesis lines under one legend entry."""
+    inside = {k: e for k, e in named.items() if eps[0] <= e <= eps[-1]}
+    if not inside:
+        return
+    label = ", ".join(inside) + " eps ~ " + ", ".join(f"{e:g}" for e in inside.values()) + suffix
+    for j, e in enumerate(inside.values()):
+        line = thesis_value(ax, e, label, axis="x")
+        if j:
+            line.set_label("_nolegend_")
+
+
+def _scan_figure(eps, F, sw, thesis: dict):
     fig, (ax, bx) = new_figure(1, 2, width=7.0, height=3.2)
+    # the thesis' solitary waves inside the grid (--quick: SW6, SW8), one legend entry
+    _thesis_eps_lines(bx, {k: thesis[f"{k}_eps"] for k in ("SW1", "SW6", "SW8")}, eps)
     ax.plot(eps, F[:, 0], label="F at contact 100-102")
     ax.plot(eps, F[:, 1], label="F at contact 500-502")
     for e in sw["sw_eps"]:
         ax.axvline(e, color="0.6", lw=0.6)
     ax.plot(sw["max_decay_eps"], sw["max_decay_amplitude"], "v", color="C3", label="maximum decay")
+    ax.set_xlabel(EPS_LABEL)
     ax.set_ylabel("peak force [K1 R1^1.5]")
     ax.legend(fontsize=7)
     bx.plot(eps, sw["loss"], color="C2")
     bx.plot(sw["sw_eps"], sw["sw_loss"], "o", color="k", ms=3, label="solitary waves")
-    bx.set_xlabel("eps = m2/m1")
-    bx.set_ylabel("1 - F(500)/F(100)")
+    bx.set_xlabel(EPS_LABEL)
+    bx.set_ylabel("loss 1 - F(500)/F(100) (normalised)")
     bx.legend(fontsize=7)
     fig.tight_layout()
     return fig
@@ -214,10 +236,10 @@ def dimer_spsw_energy(ctx: Context) -> Report:
     tot = ke + pe
     axes[0].plot(t[sel], ke[sel] / tot[sel], label="KE / (KE + PE)")
     axes[0].plot(t[sel], pe[sel] / tot[sel], label="PE / (KE + PE)")
-    for frac in (5 / 9, 4 / 9):
-        axes[0].axhline(frac, color="0.6", lw=0.6, ls="--")
-    finish(axes[0], "tau", "share of the pulse's energy", f"single-peak solitary wave, eps = {eps:.5f}, "
-           f"alpha = {sz['alpha']}")
+    thesis_value(axes[0], 5 / 9, "KE 5/9, PE 4/9 of the wave's energy")
+    thesis_value(axes[0], 4 / 9, "PE").set_label("_nolegend_")
+    finish(axes[0], "tau (non-dimensional)", "share of the pulse's energy (normalised)",
+           f"single-peak solitary wave, eps = {eps:.5f}, alpha = {sz['alpha']}")
     fig.tight_layout()
     notes = [FORCE_NOTE, "pulse: the beads around the most compressed nearest-neighbour contact whose contacts "
              "all carry an overlap above 1e-6 of the largest (granlammps.analysis.energetics.pulse_energies); "
@@ -252,16 +274,18 @@ def dimer_asymptotic(ctx: Context) -> Report:
     ax.plot(roots, np.zeros_like(roots), "o", ms=3, color="k", label="roots (solitary waves)")
     ax.axvline(sw6, color="C3", lw=0.8, label=f"SW6 of the chain (5.4): {sw6:.4f}")
     ax.axhline(0, color="0.6", lw=0.5)
-    ax.set_xlabel("eps")
-    ax.set_ylabel("u(t0 = 0) (scaled to its largest)")
+    _thesis_eps_lines(ax, {k: THESIS_SW_EPS[k] for k in ("SW1", "SW6")}, eps, f" (alpha {THESIS_ALPHA})")
+    ax.set_xlabel(EPS_LABEL)
+    ax.set_ylabel("u(t0 = 0) / its largest (normalised)")
     ax.set_title(f"fast light dynamics, alpha = {alpha}", fontsize=9)
     ax.legend(fontsize=7)
     al = np.array([float(a) for a in by_alpha])
     for j, name in enumerate(("SW4", "SW5", "SW6")):
         bx.plot([by_alpha[k][j] if len(by_alpha[k]) == 3 else np.nan for k in by_alpha], al, "o-", ms=3, label=name)
+    thesis_points(bx, THESIS_SW_EPS["SW6"], THESIS_ALPHA, f"SW6 eps ~ {THESIS_SW_EPS['SW6']} at alpha {THESIS_ALPHA}")
     bx.set_xscale("log")
-    bx.set_xlabel("eps")
-    bx.set_ylabel("alpha")
+    bx.set_xlabel(EPS_LABEL)
+    bx.set_ylabel(ALPHA_LABEL)
     bx.set_title("asymptotic solitary waves over alpha", fontsize=9)
     bx.legend(fontsize=7)
     fig.tight_layout()
@@ -314,15 +338,20 @@ def dimer_sw_map(ctx: Context) -> Report:
               "eps_ranges": sz["eps_ranges"], "refine_tol": sz["refine_tol"]}
     fig, axes = new_figure(1, 1, width=6.0, height=4.0)
     ax = axes[0]
-    for a in alphas:
-        ax.plot(found[a][0], [a] * len(found[a][0]), "o", color="C0", ms=3)
-    for code, p in pairs.items():
-        ax.plot(p["eps"], p["alpha"], "s", color="C3", ms=4)
+    for j, a in enumerate(alphas):
+        ax.plot(found[a][0], [a] * len(found[a][0]), "o", color="C0", ms=3,
+                label="solitary waves of the chain (5.4)" if j == 0 else None)
+    for j, (code, p) in enumerate(pairs.items()):
+        ax.plot(p["eps"], p["alpha"], "s", color="C3", ms=4, label="material pairs (heavy, light)" if j == 0 else None)
         ax.annotate(code, (p["eps"], p["alpha"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    thesis_value(ax, THESIS_ALPHA, f"8 solitary waves at alpha = {THESIS_ALPHA} (all steel)")
+    thesis_points(ax, list(THESIS_SW_EPS.values()), [THESIS_ALPHA] * len(THESIS_SW_EPS),
+                  "SW1, SW6, SW8 eps ~ " + ", ".join(f"{e:g}" for e in THESIS_SW_EPS.values()))
     ax.set_xscale("log")
-    ax.set_xlabel("eps = m2/m1")
-    ax.set_ylabel("alpha = 2^-1/4 K2/K1")
+    ax.set_xlabel(EPS_LABEL)
+    ax.set_ylabel(ALPHA_LABEL)
     ax.set_title("solitary waves of the dimer chain (dots) and material pairs heavy-light (squares)", fontsize=8)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     notes = [FORCE_NOTE, f"alpha {sz['alpha_first']} .. {sz['alpha_last']} step {sz['alpha_step']}; eps grid "
              f"{sz['eps_ranges']}; solitary waves as in dimer-eps-scan, refined to {sz['refine_tol']}",
@@ -365,8 +394,8 @@ def dimer_sw_profiles(ctx: Context) -> Report:
         results[label] = res
     for ax in axes[len(sw):]:
         ax.set_visible(False)
-    fig.supxlabel("tau - tau of the heavy peak")
-    fig.supylabel("v / v0")
+    fig.supxlabel("tau - tau of the heavy peak (non-dimensional)")
+    fig.supylabel("v / v0 (normalised)")
     fig.tight_layout()
     notes = [FORCE_NOTE, "velocity_maxima: local maxima of each bead's velocity within the pulse, at least 5 % "
              "of its peak prominent", "SW eps from the scan of dimer-eps-scan at the same sizes"]
@@ -408,9 +437,10 @@ def dimer_qc_curves(ctx: Context) -> Report:
     ax.plot(e, q_zero_alpha(e), label="Q = 0 (5.12)")
     ax.plot(e, p_zero_alpha(e), label="P = 0 (5.12)")
     ax.plot(values["sw6_eps"], alphas, "o", color="k", ms=4, label="SW6 of the chain (5.4)")
+    thesis_points(ax, THESIS_SW_EPS["SW6"], THESIS_ALPHA, f"SW6 eps ~ {THESIS_SW_EPS['SW6']} at alpha {THESIS_ALPHA}")
     ax.set_ylim(0, 1.4)
-    ax.set_xlabel("eps")
-    ax.set_ylabel("alpha")
+    ax.set_xlabel(EPS_LABEL)
+    ax.set_ylabel(ALPHA_LABEL)
     ax.legend(fontsize=8)
     fig.tight_layout()
     notes = [FORCE_NOTE, "P and Q: granlammps.theory.dimer_qc (derived; their zero sets are the printed curves)",

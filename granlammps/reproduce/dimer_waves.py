@@ -16,7 +16,7 @@ from granlammps import run
 from granlammps.analysis.drift import energy_drift
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
 from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
-from granlammps.plots import finish, new_figure
+from granlammps.plots import THESIS_STYLE, finish, new_figure, thesis_points
 from granlammps.reproduce import Context, Report, register
 from granlammps.scene.dimer import dimer_scene, heavy_contacts
 from granlammps.scene.files import sizes
@@ -43,9 +43,9 @@ def dimer_sw_example(ctx: Context) -> Report:
         for j, b in list(enumerate(beads))[pick]:
             ax.plot(t, v[:, j] / sz["v0"], lw=0.8, label=f"bead {b}")
         ax.set_title(f"{kind} beads, eps = {sz['eps']}, alpha = {sz['alpha']}", fontsize=9)
-        ax.set_ylabel("v / v0")
+        ax.set_ylabel("v / v0 (normalised)")
+        ax.set_xlabel("tau (non-dimensional)")
         ax.legend(fontsize=7)
-    axes[-1].set_xlabel("tau")
     fig.tight_layout()
     notes = [f"{sz['n']}-bead chain (5.4), bead 0 struck at v0 = {sz['v0']} (non-dimensional); dt {scene.dt:.4g} "
              "tau from the dt rule", UNITS_NOTE]
@@ -76,7 +76,7 @@ def dimer_long_decay(ctx: Context) -> Report:
     fig, axes = new_figure(1, 1, width=6.0, height=3.4)
     for key, (x, F) in curves.items():
         axes[0].semilogy(x, F, lw=0.8, label=f"eps = {key}")
-    axes[0].set_xlabel("heavy bead i (contact i-(i+2))")
+    axes[0].set_xlabel("heavy bead i, contact i-(i+2) (bead index, non-dimensional)")
     axes[0].set_ylabel("peak heavy-heavy force [K1 R1^1.5]")
     axes[0].set_title(f"{n}-bead dimer chain, alpha = {sz['alpha']}", fontsize=9)
     axes[0].legend(fontsize=8)
@@ -161,9 +161,11 @@ def dimer_wave_width(ctx: Context) -> Report:
         eps = float(key.split("@")[0])
         axes[0].plot(eps, w, "o" if "@" not in key else "s", ms=5,
                      label=f"chain, eps {eps:g}, alpha {values['alpha'][key]:.3g}")
-    axes[0].set_xlabel("eps")
-    axes[0].set_ylabel("w / a")
-    axes[0].legend(fontsize=7)
+    w1 = float(width_over_a(1.0))
+    thesis_points(axes[0], 1.0, w1, f"eps = 1, Nesterenko's five diameters (w/a = {w1:.2f})")
+    axes[0].set_xlabel("eps = m2/m1 (non-dimensional)")
+    axes[0].set_ylabel("w / a (normalised, a = bead spacing)")
+    axes[0].legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     notes = [UNITS_NOTE, "width: support of the cos^4 pulse from the second moment of the heavy strain "
              "(u_i - u_{i+2})/2 at one contact over time, times the measured speed (granlammps.analysis.pulses."
@@ -196,6 +198,7 @@ def dimer_speed_force(ctx: Context) -> Report:
     axes[0].loglog(force, speed, "o", label="chain (5.4)")
     f = np.geomspace(force.min(), force.max(), 50)
     axes[0].loglog(f, speed_of_amplitude(eps, f ** (2 / 3) / 2) * time_scale(eps, 1.0), label="quasi-continuum")
+    _slope_guide(axes[0], f, force, speed, 1 / 6, "V ~ F^1/6")
     finish(axes[0], "heavy-heavy force amplitude [K1 R1^1.5]", "speed [beads / tau]",
            f"eps = {eps}, alpha = {alpha:.4f} (Q = 0)")
     fig.tight_layout()
@@ -204,3 +207,10 @@ def dimer_speed_force(ctx: Context) -> Report:
              "V(B) in the time of (5.15) times its time scale", "alpha on the Q = 0 curve, where (5.16-5.17) hold"]
     return Report(values=values, figures={"dimer-speed-force": fig}, engine="chain+theory", notes=notes,
                   thesis={"exponent": 1 / 6})
+
+
+def _slope_guide(ax, f: np.ndarray, force: np.ndarray, speed: np.ndarray, exponent: float, label: str):
+    """A thesis power law speed ~ force^exponent on the log-log ``ax`` over the forces ``f``, through the
+    geometric means of the simulated (force, speed) (figure only: a guide of the slope, not a fit)."""
+    f0, v0 = np.exp(np.mean(np.log(force))), np.exp(np.mean(np.log(speed)))
+    ax.loglog(f, v0 * (f / f0) ** exponent, label=f"thesis: {label}", **THESIS_STYLE)

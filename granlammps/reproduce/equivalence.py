@@ -84,8 +84,8 @@ def _plot_residuals(ax, layers, v_l, v_c, ex, title):
     ax.semilogy(x, _depth_residual(v_l, v_c)[reached], "s-", ms=4, label="small-displacement chain (4.3)")
     ax.semilogy(x, ex["depth"][reached], "o-", ms=4, label="exact-geometry chain")
     ax.semilogy(x, ex["depth_half"][reached], "^--", ms=4, label="exact-geometry chain, LAMMPS at dt/2")
-    ax.set_xlabel("layer (depth) reached by the wave")
-    ax.set_ylabel("max_t |v_LAMMPS - v_chain| / max |v|")
+    ax.set_xlabel("layer number (depth) reached by the wave")
+    ax.set_ylabel("max_t |v_LAMMPS - v_chain| / max |v| (normalised)", fontsize=7)
     ax.set_title(title)
     ax.legend(fontsize=6)
 
@@ -124,16 +124,17 @@ def plane_equivalence(ctx: Context) -> Report:
         fig_data[name] = (t, v_l, v_c, _layers(scene))
     bcc_slow = _amplitude_scaling(ctx, values["max_rel_diff"]["bcc"])
     values["bcc_diff_at_0p1_m_per_s"], values["bcc_diff_exponent"] = bcc_slow
+    thesis = {"f_hex2d": float(np.sqrt(3) * (np.sqrt(3) / 2) ** 1.5), "h_over_2R_hex2d": np.sqrt(3) / 2, "n_c_hex2d": 2}
     fig, axes = new_figure(2, 2, width=5.5)
     for ax, (name, (t, v_l, v_c, layers)) in zip(axes, fig_data.items()):
-        _plot(ax, t, v_l, v_c, layers, f"{name}: n_c = {values['n_c'][name]}, f = {values['f'][name]:.4f}",
+        said = (f"\nthesis: n_c = {thesis['n_c_hex2d']}, f = {thesis['f_hex2d']:.4f}" if name == "hex2d" else "")
+        _plot(ax, t, v_l, v_c, layers, f"{name}: n_c = {values['n_c'][name]}, f = {values['f'][name]:.4f}{said}",
               list(range(0, len(layers), 2)))
     fig.tight_layout()
     fig_r, axes_r = new_figure(2, 2, width=5.0)
     for ax, (name, (t, v_l, v_c, layers)) in zip(axes_r, fig_data.items()):
         _plot_residuals(ax, layers, v_l, v_c, exact[name], f"{name}: residual against depth")
     fig_r.tight_layout()
-    thesis = {"f_hex2d": float(np.sqrt(3) * (np.sqrt(3) / 2) ** 1.5), "h_over_2R_hex2d": np.sqrt(3) / 2, "n_c_hex2d": 2}
     notes = [
         f"steel R = 5 mm, normal planar impact 1 m/s, {scene.packing.n_layers} layers, dt = {scene.dt} s, "
         "periodic width 2 cells (inputs/plane-equivalence-*.toml)",
@@ -201,7 +202,8 @@ def dimer_equivalence(ctx: Context) -> Report:
     fig, axes = new_figure(2, 1, width=5.5)
     for ax, j, kind in zip(axes, (0, 1), ("heavy", "light")):
         _plot(ax, t, v_l, v_c, layers, f"{kind} layer {layers[j]}: LAMMPS vs nonlocal dimer chain", [j])
-    fig.suptitle(f"square packing with intruders, planar impact 1 m/s: eps = {eps:.5f}, alpha = {alpha:.4f}")
+    fig.suptitle(f"square packing with intruders, planar impact 1 m/s: eps = {eps:.5f}, alpha = {alpha:.4f}\n"
+                 f"(thesis: eps = {thesis['epsilon']:.5f}, alpha = {thesis['alpha']:.4f})", fontsize=9)
     fig.tight_layout()
     fig_r, (ax_r,) = new_figure(1, 1, width=6.0)
     _plot_residuals(ax_r, every_layer, v_all, v_c_all, ex, "square packing with intruders: residual against depth "

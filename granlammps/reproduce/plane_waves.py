@@ -108,8 +108,9 @@ STYLE = {"chain": ("k", "o"), "hex2d": ("C0", "s"), "fcc": ("C1", "^"), "hcp": (
 
 
 def figure(values: dict, normalise: bool):
-    """Fig. 4.2 (V_hat vs F_hat per packing, derived solid, thesis dashed) or Fig. 4.3 (collapse)."""
-    from granlammps.plots import new_figure
+    """Fig. 4.2 (V_hat vs F_hat per packing, derived solid, thesis (4.11, 4.12) dashed) or Fig. 4.3 (the
+    collapse, with the thesis' (4.14)); both axes non-dimensional, units (4.13)."""
+    from granlammps.plots import THESIS_STYLE, new_figure
 
     fig, (ax,) = new_figure(1, 1, width=5.5, height=4.2)
     b = values["B_hat"]
@@ -121,18 +122,18 @@ def figure(values: dict, normalise: bool):
         ax.loglog(fh, vh / div, mk, color=col, mfc="none", label=f"{name} (simulation)")
         if not normalise:
             ax.loglog(fx, values["coeff_derived"][name] * fx ** (1 / 6), "-", color=col, lw=1)
-            if abs(values["coeff_thesis"][name] / values["coeff_derived"][name] - 1) > 1e-9:
-                ax.loglog(fx, values["coeff_thesis"][name] * fx ** (1 / 6), "--", color=col, lw=1,
-                          label=f"{name}: thesis constant")
+            factor = values["coeff_thesis"][name] / b
+            ax.loglog(fx, values["coeff_thesis"][name] * fx ** (1 / 6), "--", color=col, lw=1,
+                      label=f"thesis: {name}, V = {factor:.3g} B F^1/6")
     if normalise:
-        ax.loglog(fx, b * fx ** (1 / 6), "k-", lw=1, label=r"$B\,\hat F^{1/6}$ (4.14)")
-        ax.set_ylabel(r"$\hat V / (n_c^{1/2}\,\bar h^2)$")
+        ax.loglog(fx, b * fx ** (1 / 6), **THESIS_STYLE, label=r"thesis: $B\,\hat F^{1/6}$ (4.14)")
+        ax.set_ylabel(r"$\hat V / (n_c^{1/2}\,\bar h^2)$ (non-dimensional, (4.13))")
         ax.set_title(f"collapse (4.14): max spread {values['collapse_max_rel_spread']:.2%}")
     else:
-        ax.set_ylabel(r"wavefront speed $\hat V$")
+        ax.set_ylabel(r"wavefront speed $\hat V$ (non-dimensional, (4.13))")
         ax.set_title("normal impact: lines = n_c^{1/2} h^2 B F^{1/6} (derived), dashed = thesis")
-    ax.set_xlabel(r"contact force amplitude $\hat F_m$")
-    ax.legend(fontsize=6)
+    ax.set_xlabel(r"contact force amplitude $\hat F_m$ (non-dimensional, (4.13))")
+    ax.legend(fontsize=7, ncol=2 if not normalise else 1)
     fig.tight_layout()
     return fig
 

@@ -34,6 +34,9 @@ from granlammps.scene.files import sizes
 from granlammps.scene.point_impact import (FAMILY, point_impact_ensemble, runs_folder, silent_taus, sq2d_observers,
                                            tau_per_s)
 
+#: the thesis' snapshot time of Fig. 3.2a [s]
+SNAPSHOT_THESIS_S = 1.7e-3
+
 IMPACT_NOTE = ("impact: the four big spheres around the central intruder start at |V0| = sqrt2 m/s along the "
                "diagonals, pointing away from the centre (our reading of the lost figure)")
 
@@ -125,8 +128,9 @@ def snapshot_values(ctx: Context) -> tuple[dict, dict, dict]:
     return v, results, maps
 
 
-def snapshot_figure(maps: dict, t: float, tau: float):
-    """Fig. 3.2a: F_i [N] of every sphere at time t, one panel per eps (equal axes, colour bar)."""
+def snapshot_figure(maps: dict, t: float, tau: float, t_thesis: float | None = None):
+    """Fig. 3.2a: F_i [N] of every sphere at time t [s], one panel per eps (equal axes, colour bar); the
+    thesis' snapshot time ``t_thesis`` [s] named in the title."""
     from granlammps.plots import new_figure
 
     fig, axes = new_figure(2, (len(maps) + 1) // 2, width=4.6, height=4.0)
@@ -141,7 +145,8 @@ def snapshot_figure(maps: dict, t: float, tau: float):
         fig.colorbar(sc, ax=ax, label="F_i (3.3) [N]", shrink=0.85)
     for ax in axes[len(maps):]:
         ax.set_visible(False)
-    fig.suptitle(f"force maps at t = {t * 1e3:.3g} ms (tau = {tau:.0f})")
+    said = f"; thesis: t = {t_thesis * 1e3:.3g} ms" if t_thesis is not None else ""
+    fig.suptitle(f"force maps at t = {t * 1e3:.3g} ms (normalised time tau = {tau:.0f}){said}", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -149,7 +154,7 @@ def snapshot_figure(maps: dict, t: float, tau: float):
 @register("sq2d-snapshots")
 def sq2d_snapshots(ctx: Context) -> Report:
     values, results, maps = snapshot_values(ctx)
-    fig = snapshot_figure(maps, values["snapshot_time_s"], values["snapshot_tau"])
+    fig = snapshot_figure(maps, values["snapshot_time_s"], values["snapshot_tau"], SNAPSHOT_THESIS_S)
     notes = [IMPACT_NOTE,
              f"{values['n']} x {values['n']} big spheres, one realization per eps (seed {ctx.seed}, realization 0); "
              f"force maps at t = snapshot_s = {values['snapshot_time_s']:g} s (inputs/sq2d.toml)",
@@ -162,7 +167,7 @@ def sq2d_snapshots(ctx: Context) -> Report:
              "(columns id type x y z fm); dump_readback_max_rel_diff: the dump read back with MDAnalysis against the "
              "Result's array (null when the run came from the store)"]
     return Report(values=values, results=results, figures={"sq2d-snapshots": fig}, engine="lammps", notes=notes,
-                  thesis={"snapshot_time_s": 1.7e-3})
+                  thesis={"snapshot_time_s": SNAPSHOT_THESIS_S})
 
 
 BOUNDARY_NOTE = ("boundary_time_s: the earliest peak-force time on the outermost ring of big spheres among those with "
@@ -218,13 +223,14 @@ def silent_figure(values: dict, profiles: dict, R_b: float):
     fig, axes = new_figure(len(profiles), 1, width=4.8, height=3.6)
     for ax, (eps, prof) in zip(axes, profiles.items()):
         z = (np.arange(prof.shape[1]) + 0.5) * np.sqrt(2.0) * 2.0 * R_b
-        for j, tau in enumerate(values["tau"]):
-            ax.plot(z, prof[j], "o-", ms=3, color=f"C{j}", label=f"tau = {tau:g}")
+        for j, (tau, tau_th) in enumerate(zip(values["tau"], values["tau_thesis"])):
+            said = "" if tau == tau_th else f" (thesis: tau = {tau_th:g})"
+            ax.plot(z, prof[j], "o-", ms=3, color=f"C{j}", label=f"tau = {tau:g}{said}")
             r = silent.silent_region(prof[j])
             if r.extent:
                 ax.axvspan(z[r.back - r.extent] - 0.5 * (z[1] - z[0]), z[r.back - 1] + 0.5 * (z[1] - z[0]),
                            color=f"C{j}", alpha=0.12)
-        ax.set_xlabel("distance along 45 deg [m]")
+        ax.set_xlabel("distance from the centre along 45 deg [m]")
         ax.set_ylabel("F (3.3) of big spheres [N]")
         ax.set_title(f"eps = {eps}", fontsize=9)
         ax.legend(fontsize=7)
@@ -288,7 +294,7 @@ def ke_values(ctx: Context) -> tuple[dict, dict, dict]:
 def ke_figure(values: dict, curves: dict):
     """Fig. 3.10: ensemble KE(tau)/C per eps (band: standard error) with the time-mean windows; right:
     the time mean against eps (Table 3.1)."""
-    from granlammps.plots import new_figure
+    from granlammps.plots import new_figure, thesis_value
 
     fig, (ax, bx) = new_figure(2, 1, width=4.8, height=3.6)
     for j, (eps, (tau, m, e, (lo, hi))) in enumerate(curves.items()):
@@ -296,16 +302,17 @@ def ke_figure(values: dict, curves: dict):
         ax.fill_between(tau, m - e, m + e, color=f"C{j}", alpha=0.2)
         ax.axvline(hi, color=f"C{j}", lw=0.6, ls=":")
     ax.axvline(values["window_start_tau"], color="k", lw=0.6, ls=":")
-    ax.axhline(values["virial_share"], color="k", lw=0.6, ls="--", label="5/9 (virial)")
-    ax.set_xlabel("tau")
-    ax.set_ylabel("KE / impact energy")
+    thesis_value(ax, values["virial_share"], "5/9 (virial theorem)")
+    ax.set_xlabel(r"normalised time $\tau$ (non-dimensional)")
+    ax.set_ylabel("KE / impact energy (normalised)")
     ax.legend(fontsize=7)
     eps = np.array([float(k) for k in values["ke_mean"]])
     bx.errorbar(eps, list(values["ke_mean"].values()), yerr=list(values["ke_mean_stderr"].values()), fmt="o-",
                 capsize=3)
-    bx.axhline(values["virial_share"], color="k", lw=0.6, ls="--")
-    bx.set_xlabel("eps")
-    bx.set_ylabel("time mean of KE / impact energy")
+    thesis_value(bx, values["virial_share"], "5/9 (virial theorem)")
+    bx.set_xlabel("mass randomness eps (non-dimensional)")
+    bx.set_ylabel("time mean of KE / impact energy (normalised)")
+    bx.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
