@@ -177,7 +177,8 @@ def timoshenko_hz(sz: dict, count: int = 1, elements: int = 2000, clamped_both: 
     free = np.setdiff1d(np.arange(n), fixed)
     import scipy.sparse.linalg as spla
 
-    lam = spla.eigsh(K[free][:, free], k=count, M=M[free][:, free], sigma=0.0, which="LM")[0]
+    v0 = np.random.default_rng(0).random(free.size)  # a fixed start vector: the same modes on every run
+    lam = spla.eigsh(K[free][:, free], k=count, M=M[free][:, free], sigma=0.0, which="LM", v0=v0)[0]
     return np.sqrt(np.sort(lam)) / (2 * np.pi)
 
 
@@ -306,7 +307,8 @@ def _skfem_reference(system: BeamSystem, count: int, thick: float):
     import scipy.sparse.linalg as spla
 
     free = system.cond.free
-    w = spla.eigs(k[free][:, free].tocsc(), k=count, M=sp.diags(lumped[free]).tocsc(), sigma=0.0)[0]
+    v0 = np.random.default_rng(0).random(lumped[free].size)  # fixed start: the same modes on every run
+    w = spla.eigs(k[free][:, free].tocsc(), k=count, M=sp.diags(lumped[free]).tocsc(), sigma=0.0, v0=v0)[0]
     return np.sort(np.sqrt(np.real(w))) / (2 * np.pi), static
 
 

@@ -22,8 +22,10 @@ def natural_frequencies(stiffness: sp.spmatrix, mass: np.ndarray, count: int = 3
             mass.shape)
     require(bool(np.all(mass > 0)), "mass", "positive on every free dof [kg]", float(mass.min()))
     require(1 <= count < n - 1, "count", f"an integer in [1, {n - 2}]", count)
+    # a fixed start vector (ARPACK's default is random): the same modes to the last bit on every run
+    v0 = np.random.default_rng(0).random(n)
     lam, vec = spla.eigsh(sp.csc_matrix(stiffness), k=count, M=sp.diags(mass).tocsc(), sigma=0.0,
-                          which="LM")
+                          which="LM", v0=v0)
     order = np.argsort(lam)
     freqs = np.sqrt(np.clip(lam[order], 0.0, None)) / (2.0 * np.pi)
     return (freqs, vec[:, order]) if return_modes else freqs
