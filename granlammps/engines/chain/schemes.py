@@ -25,7 +25,7 @@ from __future__ import annotations
 from granlammps.engines.chain.kernels_base import accel, njit
 
 #: the chain engine's default scheme (benchmarks/README.md, "Chain-engine schemes": at the dt rule's step
-#: bm6 costs about what rk4 does per step and its peak-force error is 10-50x smaller on the ordered
+#: bm6 costs about what rk4 does per step and its peak-force error is 6-15x smaller on the ordered
 #: chain, ~5x on the random one)
 DEFAULT = "bm6"
 #: scheme name -> (id in the compiled loop, force evaluations per step, first-same-as-last)
