@@ -15,15 +15,20 @@ import numpy as np
 from granlammps.errors import require
 
 
-def local_minima(y, prominence: float = 0.0) -> np.ndarray:
+def local_minima(y, prominence: float = 0.0, relative: float = 0.0) -> np.ndarray:
     """Indices of the interior local minima of ``y`` that lie at least ``prominence`` (units of y) below
     the lower of the two maxima that separate them from lower ground (scipy.signal.find_peaks on -y;
-    a flat minimum counts once, at its middle)."""
+    a flat minimum counts once, at its middle), and, with ``relative`` in (0, 1], at least that fraction
+    of the way down from that maximum to zero (prominence >= relative x the maximum's value: a minimum
+    that is deep where the whole curve is small, such as the dimer loss at small eps)."""
     from scipy.signal import find_peaks
 
     y = np.asarray(y, float)
     require(prominence >= 0, "prominence", ">= 0", prominence)
-    return find_peaks(-y, prominence=prominence if prominence > 0 else None)[0]
+    require(0 <= relative <= 1, "relative", "in [0, 1]", relative)
+    idx, props = find_peaks(-y, prominence=prominence if prominence > 0 else 0.0)
+    prom = props["prominences"]
+    return idx[prom >= relative * (y[idx] + prom)] if relative > 0 else idx
 
 
 def parabola_vertex(x: np.ndarray, y: np.ndarray) -> float:

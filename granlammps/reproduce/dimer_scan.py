@@ -22,6 +22,7 @@ import numpy as np
 from granlammps import run
 from granlammps.analysis.drift import energy_drift
 from granlammps.analysis.minima import local_minima, refine_minima
+from granlammps.analysis.sw_labels import label_solitary_waves
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
 from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
 from granlammps.physics.timestep import TimeStepWarning, suggest_dt
@@ -41,6 +42,12 @@ THESIS_ALPHA = 0.6436
 FORCE_NOTE = ("forces in units of K1 R1^1.5 (the heavy-heavy contact force is (u_i - u_{i+2})^1.5, u in R1; "
               "(5.4) as written); the thesis' Fig. 5.4 axis seems to differ by a factor near 2 (SPEC.md): the "
               "solitary-wave eps do not depend on it")
+
+
+#: the sizes that change a scan's chain runs (its cache key; the analysis' sizes such as the prominence or the
+#: refinement tolerance do not, so a changed analysis reuses the runs)
+RUN_KEYS = ("n", "v0", "monitor", "probe_offset", "duration_guess", "levels_per_octave", "integrator", "dt_fraction",
+            "refine_events")
 
 
 def chain_options(sz: dict) -> dict:
@@ -99,7 +106,7 @@ class Scanner:
             F, T = res["peak_contact_force"], res["peak_contact_force_time"]
             return None if wave_passed(F[:, 2], F[:, 1], T[:, 2], duration).all() else 1.5 * duration
 
-        key = f"{self.alpha!r}|{dt!r}|{eps.tobytes().hex()}|{sorted(self.sz.items())!r}"
+        key = f"{self.alpha!r}|{dt!r}|{eps.tobytes().hex()}|{[(k, self.sz.get(k)) for k in RUN_KEYS]!r}"
         return self.ctx.cached("dimer-scan", lambda: extend_until_reached(
             run_for, self.sz["duration_guess"], needed).result, key=key)
 
@@ -116,7 +123,7 @@ def solitary_waves(scan: Scanner, eps: np.ndarray, F: np.ndarray) -> dict:
     """Solitary-wave and maximum-decay eps from the grid (eps, F) and their refinement."""
     sz = scan.sz
     loss = 1.0 - F[:, 1] / F[:, 0]
-    i_sw = local_minima(loss, sz["sw_prominence"])
+    i_sw = local_minima(loss, sz["sw_prominence"], sz["sw_prominence_rel"])
     br = [(eps[i - 1], eps[i + 1]) for i in i_sw]
     sw, sw_loss, n_sw = (refine_minima(scan.loss, br, sz["refine_tol"], sz["refine_points"]) if br
                          else (np.zeros(0), np.zeros(0), 0))
@@ -139,7 +146,7 @@ def dimer_eps_scan(ctx: Context) -> Report:
     F, T = scan.amplitudes(eps)
     sw = solitary_waves(scan, eps, F)
     wall = time.perf_counter() - t0
-    labels = {f"SW{k + 1 + _missing_below(sz)}": float(e) for k, e in enumerate(sw["sw_eps"])}
+    labels = sw_names(sz["alpha"], sw["sw_eps"])
     values = {"alpha": sz["alpha"], "sw_eps": [float(e) for e in sw["sw_eps"]],
               "sw_labels": labels, "sw_loss": [float(x) for x in sw["sw_loss"]],
               "sw_grid_eps": [float(e) for e in sw["sw_grid_eps"]],
@@ -153,11 +160,13 @@ def dimer_eps_scan(ctx: Context) -> Report:
                               arrays={"eps": eps, "peak_force": F, "peak_force_time": T, "loss": sw["loss"]},
                               units={"eps": "1", "peak_force": "K1 R1^1.5", "peak_force_time": "tau", "loss": "1"})}
     notes = [FORCE_NOTE, f"grid {sz['eps_ranges']} ([first, last, step]); solitary waves: minima of the loss "
-             f"1 - F(500)/F(100) with prominence >= {sz['sw_prominence']}, refined to {sz['refine_tol']} in eps "
+             f"1 - F(500)/F(100) with prominence >= {sz['sw_prominence']} and >= {sz['sw_prominence_rel']} x the "
+             f"lower neighbouring maximum, refined to {sz['refine_tol']} in eps "
              "by batched grid rounds and a parabola; maximum-decay cases: the minimum of F(500) between two "
              "solitary waves, refined alike",
-             "labels SW1.. count from the smallest eps of the thesis' eight; a grid that starts above SW1 "
-             "(--quick: eps >= 0.1) labels its first minimum by the thesis' count of the ones below it",
+             "labels: each solitary wave is named after the nearest root of the asymptotic fast dynamics (5.30) at "
+             "the same alpha (the largest root SW6, as the thesis numbers them), the ones above it SW7, SW8, .. "
+             "(granlammps.analysis.sw_labels); a grid that misses a shallow minimum thus leaves a gap in the names",
              "time step: the dt rule of each member (0.01 x the shortest contact time), members grouped on a "
              "2^(1/4) ladder below their own step; each group runs until its wave has passed bead 502"]
     return Report(values=values, thesis=thesis, results=results,
@@ -165,10 +174,13 @@ def dimer_eps_scan(ctx: Context) -> Report:
                   engine="chain", notes=notes)
 
 
-def _missing_below(sz: dict) -> int:
-    """Solitary waves of the thesis below the grid's first eps (SW1..SW5 lie below 0.1)."""
-    first = min(a for a, _, _ in sz["eps_ranges"])
-    return 5 if first >= 0.1 else 0
+def sw_names(alpha: float, sw_eps) -> dict:
+    """{SWk: eps} of the solitary waves found at ``alpha``, named after the asymptotic roots
+    (:func:`granlammps.analysis.sw_labels.label_solitary_waves`; roots on a 100-point log scan of
+    eps in [0.002, 0.6], enough to separate the roots down to SW1 at every alpha of the map)."""
+    from granlammps.theory.dimer_asymptotic import solitary_eps
+
+    return label_solitary_waves(sw_eps, solitary_eps(alpha, (0.002, 0.6), 100))
 
 
 def _thesis_eps_lines(ax, named: dict, eps: np.ndarray, suffix: str = ""):
@@ -369,14 +381,13 @@ def dimer_sw_profiles(ctx: Context) -> Report:
     scan = Scanner(ctx, sz, sz["alpha"])
     eps = eps_grid(sz)
     F, _ = scan.amplitudes(eps)
-    sw = solitary_waves(scan, eps, F)["sw_eps"]
-    first = _missing_below(sz)
+    names = sw_names(sz["alpha"], solitary_waves(scan, eps, F)["sw_eps"])
+    sw = list(names.values())
     bead = sz["monitor"][1]
     fig, axes = new_figure(2, max(1, (len(sw) + 1) // 2), width=3.6, height=2.4)
-    values = {"sw_eps": [float(e) for e in sw], "beads": [bead, bead + 1], "velocity_maxima": {}, "heavy_peak": {}}
+    values = {"sw_eps": [float(e) for e in sw], "sw_labels": names, "beads": [bead, bead + 1], "velocity_maxima": {}, "heavy_peak": {}}
     results = {}
-    for j, (e, ax) in enumerate(zip(sw, axes)):
-        label = f"SW{first + j + 1}"
+    for label, e, ax in zip(names, sw, axes):
         obs = (ParticleVelocity(Every(5), particles=(bead, bead + 1)),)
         scene = dimer_scene(float(e), sz["alpha"], sz["n"], sz["v0"], sz["duration_guess"], observers=obs)
         res = ctx.cached(f"dimer-profile-{label}", lambda s=scene: run(s, "chain", progress=ctx.progress),
