@@ -72,14 +72,15 @@ def test_crosscheck_chain_quick(tmp_path):
     assert doc["id"] == "crosscheck-chain" and doc["mode"] == "quick"
     v = doc["values"]
     assert v["n_beads"] >= 100
-    assert v["max_rel_velocity_diff"] < 1e-3
+    assert v["max_rel_velocity_diff"] < 1e-4  # measured 1.0e-5
     assert v["energy_rel_drift_lammps"] < 1e-6 and v["energy_rel_drift_chain"] < 1e-6
     # virial theorem for V ~ delta^{5/2}: time means 5/9 and 4/9 of the wave's energy (1 % allows the
     # few tenths of a percent left behind the wave in the struck beads)
     assert v["ke_mean_fraction"] == pytest.approx(5 / 9, rel=0.01)
     assert v["pe_mean_fraction"] == pytest.approx(4 / 9, rel=0.01)
-    # Nesterenko's long-wave V_s = A F^{1/6} within a few percent for the discrete chain
-    assert v["solitary_speed_m_per_s"] == pytest.approx(v["A_theory"] * v["solitary_force_N"] ** (1 / 6), rel=0.05)
+    # Nesterenko's long-wave V_s = A F^{1/6}: the discrete chain is 1.3 % faster (measured 1.0129)
+    assert v["solitary_speed_m_per_s"] == pytest.approx(1.013 * v["A_theory"] * v["solitary_force_N"] ** (1 / 6),
+                                                        rel=0.004)
     assert (folder / "data.h5").exists() and list(folder.glob("*.png"))
     assert doc["provenance"]["lammps"]["lammps_version"] and doc["provenance"]["chain"]["engine"] == "chain"
 
@@ -96,7 +97,7 @@ def test_run_scene_file_both_engines(tmp_path):
         assert proc.returncode == 0, proc.stderr
     res = {e: load_results(tmp_path / f"s.{e}.h5")["result"] for e in ("chain", "lammps")}
     v_c, v_l = res["chain"]["velocity"], res["lammps"]["velocity"]
-    assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 1e-3
+    assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 7e-5  # measured 7.2e-6
     assert (tmp_path / "s-lammps" / "in.s.lmp").exists()
 
 
@@ -136,7 +137,7 @@ def test_demo(tmp_path):
     assert set(res) == {"chain", "lammps"}
     # the LAMMPS histories come from its dump through MDAnalysis
     v_c, v_l = res["chain"]["v_history"], res["lammps"]["v_history"]
-    assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 1e-3
+    assert np.max(np.abs(v_c - v_l)) / np.max(np.abs(v_c)) < 3.5e-4  # measured 3.5e-5
     _check_demo_result(proc.stdout, res["chain"], res["lammps"])
 
 
@@ -173,7 +174,7 @@ def _check_demo_result(out, chain, lmp):
     assert _number(r"speed ([+-][\d.]+) % from it", out) == pytest.approx(100 * (speed / nesterenko - 1), abs=0.005)
     # the physics the lines state: Nesterenko's long-wave speed within a few percent for the discrete chain
     # (measured +1.6 %), the engines alike (3.4e-5), energy conserved (chain 5.4e-9, LAMMPS 1.9e-6)
-    assert abs(speed / nesterenko - 1) < 0.05 and dv < 1e-3
+    assert speed / nesterenko - 1 == pytest.approx(0.0156, abs=0.004) and dv < 3.5e-4
     assert drift(chain) < 1e-7 and drift(lmp) < 2e-5
 
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from granlammps.analysis import decay
-from granlammps.analysis.decay_rates import (alpha, eps_c, fit_profiles, fits_dict, mean_beta, resolved_regime2,
-                                             short_window_note, transition_bead)
+from granlammps.analysis.decay_rates import (alpha, eps_c, fit_profiles, fits_dict, mean_beta, regime2_coverage,
+                                             resolved_regime2, short_window_note, transition, transition_bead)
 from granlammps.analysis.values import json_safe
 
 
@@ -26,6 +26,41 @@ def test_transition_bead_is_null_unless_resolved():
     assert transition_bead(_fit(x0=float("nan")), R) is None
     assert transition_bead(_fit(window_fraction=0.5), R) is None
     assert transition_bead(None, R) is None
+
+
+def test_transition_reports_every_crossing_in_the_window_with_its_coverage():
+    R = 5e-3
+    resolved = transition(_fit(), R)
+    assert resolved == {"bead": int(1.2 / (2 * R)) + 1, "x0_m": 1.2, "regime2_coverage": pytest.approx(2.0 / 2.95),
+                        "transition_resolved": True}
+    short = transition(_fit(x_break=2.5), R)  # regime II < half the window: hidden by transition_bead, kept here
+    assert short["bead"] == 121 and short["regime2_coverage"] == pytest.approx(0.5 / 2.95, rel=1e-12)
+    assert not short["transition_resolved"]
+    for fit in (_fit(regime2=False), _fit(x0=4.3), _fit(x0=float("nan")), _fit(window_fraction=0.5), None):
+        assert transition(fit, R) is None
+    assert regime2_coverage(_fit(regime2=False)) == 0.0 and regime2_coverage(None) == 0.0
+
+
+def _exp_then_power(x, x_c, alpha=1.2, beta=0.7):
+    """F01 = 1: e^{-alpha x} up to x_c [m], then the power law through the same value (continuous at x_c)."""
+    f2 = np.exp(-alpha * x_c) * x_c**beta
+    return np.where(x < x_c, np.exp(-alpha * x), f2 * np.maximum(x, 1e-3) ** -beta)
+
+
+@pytest.mark.parametrize("x_c, resolved", [(2.0, False), (1.0, True)])
+def test_synthetic_crossing_is_reported_with_its_coverage(x_c, resolved):
+    """300 random beads of 2R = 1 cm (window 0.055 .. 2.845 m): the exponential regime ends at x_c; the fit finds
+    the crossing there (within 2 beads) and reports it whether or not regime II covers half the window."""
+    R = 5e-3
+    x = (np.arange(400) - 100 + 0.5) * 2 * R
+    fit = decay.fit_decay(x, _exp_then_power(x, x_c), 100)
+    t = transition(fit, R)
+    assert fit.regime2 and t is not None
+    assert t["x0_m"] == pytest.approx(x_c, abs=4 * R)
+    assert t["regime2_coverage"] == pytest.approx((fit.x_end - x_c) / (fit.x_end - fit.x_start), abs=0.01)
+    assert t["transition_resolved"] is resolved and (t["regime2_coverage"] >= 0.5) is resolved
+    assert transition_bead(fit, R) == (t["bead"] if resolved else None)
+    assert abs(t["bead"] - (int(x_c / (2 * R)) + 1)) <= 2
 
 
 def test_alpha_is_withheld_for_short_windows_and_zero_without_randomness():

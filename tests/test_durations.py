@@ -49,8 +49,8 @@ def test_chain_pass_runs_until_the_window_is_passed():
     res, fr = chain_pass(run_for, n, v, 2 * R)
     assert tried == [chain_guess(n, v), durations.GROWTH * chain_guess(n, v)]
     assert pulse_passed(res["contact_force"][0][:, fr.window.last])
-    # the 1D steel chain's front at 1 m/s: 668 m/s measured (Nesterenko's long-wave speed ~ 690 m/s)
-    assert fr.speed == pytest.approx(668.0, rel=0.01)
+    # the 1D steel chain's front at 1 m/s: 668.24 m/s measured (Nesterenko's long-wave speed ~ 690 m/s)
+    assert fr.speed == pytest.approx(668.24, rel=1e-4)
 
 
 def test_packing_duration_is_the_margin_times_the_equivalent_chains_passing_time():

@@ -28,10 +28,11 @@ def test_lammps_agrees_with_chain_solver():
     # chain: exact per-step peaks
     lmp = run(replace(scene, observers=hist + (PeakForce(Every(40), refine=True),)), "lammps")
     chain = run(replace(scene, observers=hist + (PeakForce(Every(1)),)), "chain")
-    # both engines' errors at dt = t_contact/1200 are ~1e-5 (velocity Verlet, O(dt^2))
-    assert _rel_diff(lmp["velocity"], chain["velocity"]) < 1e-3
-    assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 1e-3
-    assert _rel_diff(lmp["peak_force"], chain["peak_force"]) < 1e-3
+    # both engines' errors at dt = t_contact/1200 are ~1e-5 (velocity Verlet, O(dt^2)); measured:
+    # velocity 3.8e-6, contact force 4.6e-6, peak force 4.4e-5 (parabola through samples 40 steps apart)
+    assert _rel_diff(lmp["velocity"], chain["velocity"]) < 4e-5
+    assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 5e-5
+    assert _rel_diff(lmp["peak_force"], chain["peak_force"]) < 5e-4
     e = lmp["ke"][0] + lmp["pe"][0]
     assert e[0] == pytest.approx(scene.impact_energy, rel=1e-12)
     assert np.max(np.abs(e - e[0])) / e[0] < 1e-6
@@ -51,12 +52,13 @@ def test_two_materials_mix_like_the_contact_law():
     scene = ChainScene(radii=radii, masses=masses, E=[STEEL.E, ptfe.E], nu=[STEEL.nu, ptfe.nu],
                        impact_velocity=1.0, dt=dt, steps=steps, observers=obs)
     lmp, chain = run(scene, "lammps"), run(scene, "chain")
-    assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 1e-4
+    assert _rel_diff(lmp["contact_force"], chain["contact_force"]) < 3e-6  # measured 2.9e-7
     m0, m1 = masses
-    np.testing.assert_allclose(lmp["velocity"][0, -1], [(m0 - m1) / (m0 + m1), 2 * m0 / (m0 + m1)], rtol=1e-5)
-    # the peak force of the collision: F = k delta_max^{3/2}
+    # elastic collision: exact final velocities (measured 4.2e-12 relative)
+    np.testing.assert_allclose(lmp["velocity"][0, -1], [(m0 - m1) / (m0 + m1), 2 * m0 / (m0 + m1)], rtol=5e-11)
+    # the peak force of the collision: F = k delta_max^{3/2} (measured 1.7e-7: samples every 10 steps)
     f_max = contact.force(k, contact.max_overlap(k, contact.effective_mass(m0, m1), 1.0))
-    assert lmp["contact_force"].max() == pytest.approx(f_max, rel=1e-4)
+    assert lmp["contact_force"].max() == pytest.approx(f_max, rel=2e-6)
 
 
 def test_lammps_energy_error_is_second_order():
@@ -76,9 +78,10 @@ def test_dump_histories_read_back_with_mdanalysis(tmp_path):
     chain = run(scene, "chain")
     assert (tmp_path / "traj.dump").exists()
     assert lmp["v_history"].shape == chain["v_history"].shape
-    # velocities pass through float32 in MDAnalysis (6e-8 relative); Verlet differs by ~1e-5
-    assert _rel_diff(lmp["v_history"], chain["v_history"]) < 1e-3
-    assert _rel_diff(lmp["u_history"], chain["u_history"]) < 1e-3
+    # velocities pass through float32 in MDAnalysis (6e-8 relative); Verlet differs by ~1e-5 (measured:
+    # velocities 8.0e-6, displacements 7.9e-6)
+    assert _rel_diff(lmp["v_history"], chain["v_history"]) < 8e-5
+    assert _rel_diff(lmp["u_history"], chain["u_history"]) < 8e-5
 
 
 def test_data_file_reproduces_the_scene_exactly():

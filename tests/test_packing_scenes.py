@@ -30,7 +30,7 @@ def _equivalence_diff(pk, speed, duration):
 
 def test_hexagonal_packing_follows_its_equivalent_chain():
     diff, lmp = _equivalence_diff(packings.hexagonal_2d(20), 1.0, 2.5e-4)
-    assert diff < 1e-2
+    assert diff < 1e-2  # measured 1.66e-3: the neglected geometric terms du/R (next test), not round-off
     e = lmp["ke"][0] + lmp["pe"][0]
     assert np.max(np.abs(e - e[0])) / e[0] < 1e-6
     p = lmp["momentum"][0]  # no external force: momentum is conserved to round-off (thesis: 1e-12)
@@ -44,7 +44,7 @@ def test_equivalence_error_is_the_small_displacement_term():
     pk = packings.bcc(16)
     fast, _ = _equivalence_diff(pk, 1.0, 2e-4)
     slow, _ = _equivalence_diff(pk, 0.1, 2e-4 * 10**0.2)
-    assert np.log10(fast / slow) == pytest.approx(0.8, abs=0.1)
+    assert np.log10(fast / slow) == pytest.approx(0.8, abs=0.005)  # measured 0.8004
 
 
 def test_dimer_parameters_match_closed_forms():
@@ -91,7 +91,11 @@ def test_random_masses_reach_lammps_through_density():
                                randomness=MassRandomness(0.5, "uniform"), seed=3)
     m = scene.masses
     top = pk.layers == 0
-    assert len(np.unique(m)) == pk.n and np.all(np.abs(m / m.mean() - 1) < 0.5 + 0.5)
+    m0 = 4 / 3 * np.pi * 5e-3**3 * STEEL.rho  # the nominal steel bead
+    # m = m0 (1 + r eps), r uniform on [-1, 1]: every factor inside 1 -/+ 0.5 (seed 3: 0.713 .. 1.408, 12 beads);
+    # the mean of 12 draws has sd 0.5/sqrt(3)/sqrt(12) = 0.083
+    assert len(np.unique(m)) == pk.n == 12 and np.all(np.abs(m / m0 - 1) <= 0.5)
+    assert abs(m.mean() / m0 - 1) < 3 * 0.083 and np.ptp(m) / m0 > 0.5
     ke0 = run(scene, "lammps")["ke"][0, 0]
     assert ke0 == pytest.approx(0.5 * np.sum(m[top]) * 1.0**2, rel=1e-12)
     again = PackingScene.timed(pk, Impact("planar", 1.0), duration=DT, dt=DT, randomness=MassRandomness(0.5), seed=3)

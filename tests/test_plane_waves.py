@@ -39,7 +39,8 @@ def test_packing_coefficient_matches_derivation_and_chain(tmp_path, make):
     g = layer_geometry(pk)
     r = _packing_run(tmp_path, pk, 1.0)
     c = _coeff(r)
-    assert c == pytest.approx(planar.coefficient(g.n_c, g.h_bar), rel=0.03)
+    # the discrete solitary wave is 1.23 % faster than the long-wave constant, for every packing (README)
+    assert c / planar.coefficient(g.n_c, g.h_bar) == pytest.approx(1.0123, abs=0.001)
     # the LAMMPS packing and the 1D chain (chain engine) deviate from the long-wave B alike
     chain = _coeff(chain_run(_chain, 30, 1.0, DT, EVERY, R))
     assert c / planar.coefficient(g.n_c, g.h_bar) == pytest.approx(chain / planar.B_hat(), rel=2e-3)
@@ -54,7 +55,9 @@ def test_hcp_equals_fcc(tmp_path):
 
 
 def test_two_layer_ode_424_against_lammps(tmp_path):
-    """The two-layer periodic system in LAMMPS follows (4.24) to 1e-2 (theta = 60, 1 m/s)."""
+    """The two-layer periodic system in LAMMPS follows (4.24) (theta = 60, 1 m/s).
+
+    Measured: du 1.7e-4, dv 2.8e-4 of their maxima, final du 3.7e-4; bounds ~10x these."""
     from granlammps.reproduce.angular_two_layer import FAMILY, LammpsTwoLayer, _scales
 
     _, vs = _scales(sizes(FAMILY, "quick"))
@@ -65,7 +68,7 @@ def test_two_layer_ode_424_against_lammps(tmp_path):
     ode = two_layer.collide(du0, dv0, "4.24", t_out=t)
     n = ode.t.size
     assert n > 50
-    assert np.max(np.abs(du[:n] - ode.y[2])) < 1e-2 * np.max(np.abs(ode.y[2]))
-    assert np.max(np.abs(dv[:n] - ode.y[3])) < 1e-2 * np.max(np.abs(ode.y[3]))
+    assert np.max(np.abs(du[:n] - ode.y[2])) < 2e-3 * np.max(np.abs(ode.y[2]))
+    assert np.max(np.abs(dv[:n] - ode.y[3])) < 3e-3 * np.max(np.abs(ode.y[3]))
     # after separation LAMMPS' relative velocities are the ODE's final ones
-    assert du[-1] == pytest.approx(ode.du_final, rel=1e-2)
+    assert du[-1] == pytest.approx(ode.du_final, rel=4e-3)

@@ -38,7 +38,10 @@ def test_modulus_and_radius_randomness():
     np.testing.assert_array_equal(b["masses"], e.m0)
     k = e.stiffness(b)[0]
     np.testing.assert_allclose(k[:2], e.k0)
-    assert np.ptp(k[3:]) > 0
+    # contacts touching a random bead: the Hertz constant of the two beads' moduli (2.1), not just 'varied'
+    np.testing.assert_allclose(k, contact.stiffness(b["E"][0, :-1], 0.3, e.radius, b["E"][0, 1:], 0.3, e.radius),
+                               rtol=1e-14)
+    assert np.ptp(b["E"][0, 3:]) / e.material.E > 0.5  # eps = 0.5, 40 draws of 1 + r eps: spread near 2 eps
     r = RandomChain(n_ordered=3, n_random=40, prop="radius", eps=0.5, n_realizations=1, seed=2)
     br = r.beads()
     np.testing.assert_allclose(br["masses"] / r.m0, (br["radii"] / r.radius) ** 3)  # constant density

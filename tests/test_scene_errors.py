@@ -12,6 +12,7 @@ from granlammps.observe.observers import from_legacy_table, from_tables
 from granlammps.scene.chain import ChainScene
 from granlammps.scene.ensemble import Ensemble
 from granlammps.scene.files import chain_scene_from_dict, load_scene
+from granlammps.scene.packing import PackingScene
 
 BASE = {
     "name": "t",
@@ -97,12 +98,15 @@ def test_every_shipped_scene_file_parses():
     inputs = Path(__file__).resolve().parents[1] / "inputs"
     files = sorted(inputs.glob("*.toml"))
     assert files
+    kinds = set()
     for path in files:
         data = tomllib.loads(path.read_text())
-        if "chain" in data:
+        if "chain" in data or "packing" in data:  # the others are families' sizes (tests/test_shipped_scenes.py)
             scene = load_scene(path)
             scene = scene.scene if isinstance(scene, Ensemble) else scene
-            assert isinstance(scene, ChainScene) and scene.n >= 2, path.name
+            kinds.add(type(scene).__name__)
+            assert isinstance(scene, (ChainScene, PackingScene)) and scene.steps >= 1, path.name
+    assert kinds == {"ChainScene", "PackingScene"}
 
 
 def test_cli_prints_one_line_and_exits_2(tmp_path):

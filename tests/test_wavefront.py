@@ -87,11 +87,13 @@ def test_chain_speed_force_scaling():
     runs = [chain_run(lambda sc: run(sc, "chain"), 30, v, 2.5e-8, 20, R) for v in (0.1, 1.0)]
     vf = np.array([normalised(r.front, s.E, s.nu, R, s.rho) for r in runs])
     c, p = speed_force_coefficient(vf[:, 0], vf[:, 1])
-    assert p == pytest.approx(1 / 6, rel=2e-3)
-    assert vf[0, 0] / vf[0, 1] ** (1 / 6) == pytest.approx(vf[1, 0] / vf[1, 1] ** (1 / 6), rel=1e-3)
-    assert c == pytest.approx(planar.B_hat(), rel=0.03)
-    # amplitude ~ v^(6/5) (Hertz)
-    assert runs[1].front.amplitude / runs[0].front.amplitude == pytest.approx(10**1.2, rel=0.01)
+    # Hertz chains are scale invariant: measured p - 1/6 at 1.2e-7 relative, the two c's at 5.3e-8
+    assert p == pytest.approx(1 / 6, rel=2e-6)
+    assert vf[0, 0] / vf[0, 1] ** (1 / 6) == pytest.approx(vf[1, 0] / vf[1, 1] ** (1 / 6), rel=1e-6)
+    # the discrete chain is 1.23 % faster than the long-wave B_hat (as A in chain-solitary, 1.3 %)
+    assert c / planar.B_hat() == pytest.approx(1.0123, abs=0.002)
+    # amplitude ~ v^(6/5) (Hertz): measured 1.7e-7 relative
+    assert runs[1].front.amplitude / runs[0].front.amplitude == pytest.approx(10**1.2, rel=2e-6)
     for r in runs:
         assert r.energy_rel_drift < 1e-7 and r.momentum_rel_drift < 1e-12
     assert planar.velocity_hat(runs[1].front.speed, s.E, s.nu, R, s.rho) == pytest.approx(vf[1, 0])

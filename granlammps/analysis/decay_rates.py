@@ -9,7 +9,9 @@ part and their two-regime fits (:mod:`granlammps.analysis.decay`).  The rules:
 * regime II counts only if accepted by BIC and covering at least half the fit
   window (:func:`resolved_regime2`); beta is the mean over such fits (:func:`mean_beta`);
 * the transition bead comes from x0 of (2.4) only when resolved and inside the
-  fit window (:func:`transition_bead`);
+  fit window (:func:`transition_bead`); every crossing inside the window is
+  reported with its regime-II coverage and that flag (:func:`transition`), so the
+  rule hides no measured crossing;
 * the critical randomness eps_c is where the small-eps quadratic meets the
   plateau (:func:`eps_c`).
 """
@@ -28,6 +30,10 @@ RULE_NOTE = ("fit window: random beads from the 5th after the interface to 5 % b
 TRANSITION_NOTE = ("transition_bead: counted from the interface (1 = first random bead), from x0 of (2.4); null "
                    "where the transition is not resolved: no regime II covering >= half the fit window, an "
                    "incomplete window, no crossing of the two fitted curves, or x0 outside the fit window")
+TRANSITIONS_NOTE = ("transitions: every crossing x0 of (2.4) inside a complete fit window with regime II accepted by "
+                    "BIC, whatever its coverage: bead (as transition_bead), x0_m [m], regime2_coverage (fraction of "
+                    "the fit window in regime II, (x_end - x_break)/(x_end - x_start)) and transition_resolved "
+                    "(coverage >= 0.5, the rule of transition_bead); null where there is no such crossing")
 
 
 @dataclass(frozen=True)
@@ -75,6 +81,14 @@ def resolved_regime2(fit: decay.DecayFit | None) -> bool:
     return fit is not None and fit.regime2 and (fit.x_end - fit.x_break) >= 0.5 * (fit.x_end - fit.x_start)
 
 
+def regime2_coverage(fit: decay.DecayFit | None) -> float:
+    """Fraction of the fit window in regime II, (x_end - x_break)/(x_end - x_start) (non-dimensional);
+    0 without an accepted regime II."""
+    if fit is None or not fit.regime2:
+        return 0.0
+    return float((fit.x_end - fit.x_break) / (fit.x_end - fit.x_start))
+
+
 def mean_beta(fits: Iterable[decay.DecayFit | None]) -> float:
     """Mean beta over the fits with a resolved regime II (:func:`resolved_regime2`; NaN if none)."""
     b = [f.beta for f in fits if resolved_regime2(f)]
@@ -89,11 +103,25 @@ def transition_bead(fit: decay.DecayFit | None, radius: float) -> int | None:
     [x_start, x_end] (a crossing of the two fitted curves outside the data is
     an extrapolation, not a measured transition).
     """
-    if fit is None or not fit.complete or not resolved_regime2(fit) or not np.isfinite(fit.x0):
+    t = transition(fit, radius)
+    return t["bead"] if t is not None and t["transition_resolved"] else None
+
+
+def transition(fit: decay.DecayFit | None, radius: float) -> dict | None:
+    """The crossing x0 [m] of (2.4) wherever the fits give one inside the fit window, resolved or not.
+
+    A dict ``bead`` (counted from the interface, 1 = first random bead; ``radius`` in m), ``x0_m``,
+    ``regime2_coverage`` (:func:`regime2_coverage`) and ``transition_resolved`` (regime II covers at
+    least half the window, :func:`resolved_regime2`: the rule of :func:`transition_bead`); None
+    without an accepted regime II, with an incomplete window, without a crossing or with x0 outside
+    [x_start, x_end].
+    """
+    if fit is None or not fit.complete or not fit.regime2 or not np.isfinite(fit.x0):
         return None
     if not fit.x_start <= fit.x0 <= fit.x_end:
         return None
-    return int(np.floor(fit.x0 / (2 * radius))) + 1
+    return {"bead": int(np.floor(fit.x0 / (2 * radius))) + 1, "x0_m": float(fit.x0),
+            "regime2_coverage": regime2_coverage(fit), "transition_resolved": resolved_regime2(fit)}
 
 
 def short_window_note(cases: Iterable[ProfileFits]) -> list[str]:

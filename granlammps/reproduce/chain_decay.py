@@ -16,8 +16,9 @@ import numpy as np
 
 import granlammps
 from granlammps.analysis import runlength, solitary
-from granlammps.analysis.decay_rates import (RULE_NOTE, TRANSITION_NOTE, ProfileFits, alpha, eps_c, fit_profiles,
-                                             fits_dict, mean_beta, short_window_note, transition_bead)
+from granlammps.analysis.decay_rates import (RULE_NOTE, TRANSITION_NOTE, TRANSITIONS_NOTE, ProfileFits, alpha, eps_c,
+                                             fit_profiles, fits_dict, mean_beta, short_window_note, transition,
+                                             transition_bead)
 from granlammps.analysis.values import json_safe
 from granlammps.analysis.windows import Window
 from granlammps.scene.random_chain import RandomChain, chains_for, family_settings, family_size
@@ -153,8 +154,9 @@ def chain_decay_force(ctx: Context) -> Report:
     fits = [c.fit for c in runs]
     values = {"alpha_F_per_m": {f.key: alpha(f.fit_F) for f in fits},
               "transition_bead": {c.fit.key: transition_bead(c.fit.fit_F, c.chain.radius) for c in runs},
-              "beta_F": mean_beta([f.fit_F for f in fits]), "fits": fits_dict(fits)}
-    notes = [RULE_NOTE, TRANSITION_NOTE] + short_window_note(fits)
+              "beta_F": mean_beta([f.fit_F for f in fits]), "fits": fits_dict(fits),
+              "transitions": {c.fit.key: transition(c.fit.fit_F, c.chain.radius) for c in runs}}
+    notes = [RULE_NOTE, TRANSITION_NOTE, TRANSITIONS_NOTE] + short_window_note(fits)
     return Report(values=json_safe(values), thesis={}, results=_results(runs), figures={"decay_force": fig}, notes=notes)
 
 
@@ -170,6 +172,11 @@ def chain_decay_ke(ctx: Context) -> Report:
                   results=_results(runs), figures={"decay_ke": fig}, notes=[RULE_NOTE] + short_window_note(fits))
 
 
+#: the first point of the alpha-vs-eps scans is prepended, not simulated (values["eps0_point"] says so)
+EPS0_NOTE = ("eps = 0, alpha = 0: added, not simulated: the ordered chain does not decay (its solitary wave keeps "
+             "the amplitude F0 the decay is measured against, so alpha = 0 by definition)")
+
+
 def _alpha_scan(ctx, prop="mass", dists=("uniform", "normal")):
     eps = eps_grid(ctx)
     return eps, {dist: cases_for(ctx, [(e, dist) for e in eps], prop) for dist in dists}
@@ -183,6 +190,7 @@ def chain_alpha_vs_eps(ctx: Context) -> Report:
         vals[f"alpha_F_{dist}"] = [0.0] + [alpha(c.fit.fit_F) for c in scan[dist]]
         vals[f"alpha_K_{dist}"] = [0.0] + [alpha(c.fit.fit_K) for c in scan[dist]]
     vals["eps_c"] = eps_c(vals["eps"], vals["alpha_F_uniform"])
+    vals["eps0_point"] = EPS0_NOTE
     allruns = scan["uniform"] + scan["normal"]
     allfits = [c.fit for c in allruns]
     vals["beta_F"] = mean_beta([f.fit_F for f in allfits])
@@ -201,7 +209,7 @@ def chain_alpha_vs_eps(ctx: Context) -> Report:
     thesis_value(a2, 5 / 3, "alpha_K/alpha_F = 5/3 (2.5)"), a2.legend(fontsize=7)
     fig.tight_layout()
     notes = [RULE_NOTE, "eps_c: the quadratic a eps^2 fitted to eps <= 0.3 meets the plateau (mean alpha_F of the "
-             "three largest eps, uniform); beta_F, beta_K: means over cases with an accepted regime II"]
+             "three largest eps, uniform); beta_F, beta_K: means over cases with an accepted regime II", EPS0_NOTE]
     return Report(values=json_safe(vals), thesis={"alpha_K_over_alpha_F": 5 / 3}, results=_results(allruns),
                   figures={"alpha_vs_eps": fig}, notes=notes + short_window_note(allfits))
 
@@ -281,8 +289,9 @@ def _source_report(ctx, prop: str, fig_name: str):
               "alpha_F_mass_per_m": {c.fit.key: alpha(c.fit.fit_F) for c in mass},
               "beta_F": mean_beta([f.fit_F for f in fits]),
               "transition_bead": {c.fit.key: transition_bead(c.fit.fit_F, c.chain.radius) for c in runs},
-              "run_lengths_over_ordered_travel": {c.fit.key: _run_lengths(c.result) for c in runs}}
-    notes = [RULE_NOTE, TRANSITION_NOTE, RUN_NOTE] + short_window_note(fits + [c.fit for c in mass])
+              "run_lengths_over_ordered_travel": {c.fit.key: _run_lengths(c.result) for c in runs},
+              "transitions": {c.fit.key: transition(c.fit.fit_F, c.chain.radius) for c in runs}}
+    notes = [RULE_NOTE, TRANSITION_NOTE, TRANSITIONS_NOTE, RUN_NOTE] + short_window_note(fits + [c.fit for c in mass])
     return Report(values=json_safe(values), results=_results(runs), figures={fig_name: fig}, notes=notes)
 
 
@@ -312,5 +321,6 @@ def chain_alpha_sources(ctx: Context) -> Report:
            ax=ax, xlabel="randomness eps (uniform, non-dimensional)", ylabel="decay rate alpha_F [1/m]")
     fig.tight_layout()
     vals["run_lengths_over_ordered_travel"] = {f"{c.chain.prop}-{c.chain.key}": _run_lengths(c.result) for c in allruns}
+    vals["eps0_point"] = EPS0_NOTE
     return Report(values=json_safe(vals), results=results, figures={"alpha_sources": fig},
-                  notes=[RULE_NOTE, RUN_NOTE] + short_window_note([c.fit for c in allruns]))
+                  notes=[RULE_NOTE, RUN_NOTE, EPS0_NOTE] + short_window_note([c.fit for c in allruns]))
