@@ -5,12 +5,16 @@
 
 Progress bars (tqdm, rank 0) appear on a terminal for long runs (chain engine: >= 1e5 steps;
 LAMMPS: >= 5e4 steps); ``--quiet`` turns them off.  User errors
-(:class:`~granlammps.errors.ScenarioError`) are printed on one line and exit with status 2.
-Under ``mpirun`` every rank runs; only rank 0 prints and writes.
+(:class:`~granlammps.errors.ScenarioError`, LAMMPS errors included) are printed on one line and exit with
+status 2; an unwritable ``--out`` is refused before any run starts.
+Under ``mpirun`` every rank runs; only rank 0 prints and writes.  Any other exception under mpirun (more
+than one rank) is printed with its traceback and ends every rank (``MPI_Abort``, status 1), so that no
+rank is left waiting for the failed one.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -24,8 +28,6 @@ RECORDS = str(Path(__file__).with_name("reproduce") / "records")
 
 def _rank() -> int:
     """This process' MPI rank (0 when not under mpirun)."""
-    import os
-
     for var in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK"):
         if var in os.environ:
             return int(os.environ[var])
@@ -45,7 +47,9 @@ def _say(*args) -> None:
 
 def cmd_demo(args) -> int:
     from granlammps.demo import demo, summary_lines
+    from granlammps.results import check_writable
 
+    check_writable(args.out)
     paths = demo(Path(args.out).resolve(), comm=_comm(), progress=False if args.quiet else None)
     _say(f"figure: {paths['figure']}")
     _say(f"data:   {paths['data']}  (reopen with granlammps.results.load_results)")
@@ -57,12 +61,13 @@ def cmd_demo(args) -> int:
 
 def cmd_run(args) -> int:
     from granlammps.engines import run
+    from granlammps.results import check_writable
     from granlammps.scene.files import load_scene
 
     scene = load_scene(args.scene)
     if args.h5md:
         _check_h5md(scene)
-    out = Path(args.out)
+    out = check_writable(args.out)
     workdir = out / f"{scene.name}-lammps" if args.engine == "lammps" else None
     comm = _comm() if args.engine == "lammps" else None
     store = out / f"{scene.name}-members" if isinstance(scene, Ensemble) else None
@@ -233,6 +238,24 @@ def main(argv=None) -> int:
         if _rank() == 0:
             print(f"granlammps: error: {exc}", file=sys.stderr)
         return 2
+    except Exception:
+        _abort_other_ranks()
+        raise
+
+
+def _abort_other_ranks() -> None:
+    """Under mpirun with several ranks (MPI already initialised): print the traceback and MPI_Abort(1),
+    since the other ranks may be waiting for this one in a collective; else nothing (the caller raises)."""
+    mpi = sys.modules.get("mpi4py.MPI")
+    if mpi is None or not mpi.Is_initialized() or mpi.Is_finalized() or mpi.COMM_WORLD.size == 1:
+        return
+    import traceback
+
+    traceback.print_exc()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    mpi.COMM_WORLD.Abort(1)
+    os._exit(1)  # MPICH's MPI_Abort may return before the process manager ends the job
 
 
 if __name__ == "__main__":

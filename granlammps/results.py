@@ -12,14 +12,23 @@ Only the arrays a scene asked for are present.
 HDF5 layout: root attribute ``schema`` = "granlammps.result/1"; one group
 per named result with attributes ``engine``, ``scene``, ``provenance`` (JSON)
 and a group ``arrays`` holding one dataset per array, bit-for-bit.  Files are written atomically (temporary file + rename).
+
+Integrity: the last attributes written to the root are ``sha256`` (the SHA-256 of the file's content:
+every attribute and dataset, walked in sorted order, see :func:`content_digest`) and ``complete``
+(the completeness marker).  :func:`load_results` verifies both: a damaged file raises
+:class:`DamagedFileError`; a file from before the checksum loads with a warning.  Checkpoints (the
+reproductions' ``cache/``, ensemble member stores) are read by :func:`load_checkpoint`, which treats a
+damaged or unverifiable file as missing (warning naming it), and written under :func:`entry_lock`.
 """
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import platform
 import tempfile
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +37,18 @@ import numpy as np
 from granlammps import __version__
 
 SCHEMA = "granlammps.result/1"
+#: root attributes written last: the content checksum, then the completeness marker
+CHECKSUM, COMPLETE = "sha256", "complete"
+#: environment variable: a file to which checkpoint readers append "reused NAME" / "computed NAME" lines
+CACHE_LOG = "GRANLAMMPS_CACHE_LOG"
+
+
+class DamagedFileError(ValueError):
+    """A result file is truncated, corrupted (checksum mismatch) or incomplete (no completeness marker)."""
+
+
+class DamagedFileWarning(UserWarning):
+    """A result file could not be verified (no checksum) or a damaged checkpoint is recomputed."""
 
 
 @dataclass
@@ -52,9 +73,10 @@ class Result:
         return save_results(path, {"result": self})
 
     @classmethod
-    def load(cls, path: str | Path, name: str | None = None) -> "Result":
-        """Read one result (``name``, or the only one) from a file written by :func:`save_results`."""
-        results = load_results(path)
+    def load(cls, path: str | Path, name: str | None = None, strict: bool = False) -> "Result":
+        """Read one result (``name``, or the only one) from a file written by :func:`save_results`,
+        verified (see :func:`load_results`; ``strict``: a file without a checksum is refused too)."""
+        results = load_results(path, strict=strict)
         if name is None:
             if len(results) != 1:
                 raise ValueError(f"{path}: holds {sorted(results)}; pass name=")
@@ -72,8 +94,9 @@ class Result:
                 ds.attrs["units"] = self.units[name]
 
     @classmethod
-    def _read(cls, grp) -> "Result":
-        arrays = {name: ds[()] for name, ds in grp["arrays"].items()}
+    def _read(cls, grp, data: dict | None = None) -> "Result":
+        """The result in group ``grp``; ``data``: dataset path -> array already read (else read here)."""
+        arrays = {name: ds[()] if data is None else data[ds.name] for name, ds in grp["arrays"].items()}
         units = {name: str(ds.attrs["units"]) for name, ds in grp["arrays"].items() if "units" in ds.attrs}
         return cls(engine=str(grp.attrs["engine"]), scene=str(grp.attrs["scene"]), arrays=arrays,
                    provenance=json.loads(grp.attrs["provenance"]), units=units)
@@ -110,25 +133,160 @@ def atomic_h5(path: str | Path):
 
 
 def save_results(path: str | Path, results: dict[str, Result], attrs: dict | None = None) -> Path:
-    """Write several named results to one HDF5 file, atomically (temporary file + rename)."""
+    """Write several named results to one HDF5 file, atomically (temporary file + rename), with its
+    checksum and completeness marker written last."""
     with atomic_h5(path) as h5:
         h5.attrs["schema"] = SCHEMA
         for key, value in (attrs or {}).items():
             h5.attrs[key] = json.dumps(value, default=_jsonable)
         for name, res in results.items():
             res._write(h5.create_group(name))
+        h5.flush()
+        h5.attrs[CHECKSUM] = content_digest(h5)[0]
+        h5.attrs[COMPLETE] = SCHEMA
     return Path(path)
 
 
-def load_results(path: str | Path) -> dict[str, Result]:
-    """All results in a file written by :func:`save_results`, by name."""
+def load_results(path: str | Path, strict: bool = False) -> dict[str, Result]:
+    """All results in a file written by :func:`save_results`, by name, after checking its completeness
+    marker and checksum.  A truncated, corrupted or incomplete file raises :class:`DamagedFileError`
+    naming it; a file without a checksum (written before granlammps checked them) loads with a
+    :class:`DamagedFileWarning`, or, with ``strict``, raises :class:`DamagedFileError` too."""
     import h5py
 
-    with h5py.File(path, "r") as h5:
-        schema = h5.attrs.get("schema")
-        if schema != SCHEMA:
-            raise ValueError(f"{path}: not a granlammps result file (schema {schema!r}, expected {SCHEMA!r})")
-        return {name: Result._read(grp) for name, grp in h5.items()}
+    try:
+        with h5py.File(path, "r") as h5:
+            schema = h5.attrs.get("schema")
+            if schema != SCHEMA:
+                raise ValueError(f"{path}: not a granlammps result file (schema {schema!r}, expected {SCHEMA!r})")
+            digest, data = content_digest(h5)
+            _verify(path, h5.attrs.get(CHECKSUM), h5.attrs.get(COMPLETE), digest, strict)
+            return {name: Result._read(grp, data) for name, grp in h5.items()}
+    except FileNotFoundError:
+        raise
+    except (OSError, KeyError, RuntimeError, TypeError) as exc:  # h5py's errors on a truncated/garbled file
+        raise DamagedFileError(f"{path}: damaged result file (truncated or corrupted HDF5: {exc})") from exc
+
+
+def _verify(path, stored, marker, digest: str, strict: bool) -> None:
+    if stored is None and marker is None:
+        if strict:
+            raise DamagedFileError(f"{path}: no checksum or completeness marker (incomplete, or written by an "
+                                   "older granlammps): not trusted")
+        warnings.warn(f"{path}: no checksum (written by an older granlammps): loaded unverified",
+                      DamagedFileWarning, stacklevel=3)
+        return
+    if marker != SCHEMA:
+        raise DamagedFileError(f"{path}: damaged result file (no completeness marker {COMPLETE!r}: the write "
+                               "did not finish)")
+    if stored != digest:
+        raise DamagedFileError(f"{path}: damaged result file (SHA-256 of the content {digest} does not match "
+                               f"the stored {stored})")
+
+
+def content_digest(h5) -> tuple[str, dict]:
+    """("sha256:<hex>", {dataset path: array}) of an open HDF5 file: SHA-256 over every group's and
+    dataset's attributes (names and values) and every dataset's name, dtype, shape and bytes, walked in
+    sorted order; the root's ``sha256`` and ``complete`` attributes are left out."""
+    import h5py
+
+    h = hashlib.sha256()
+    data: dict = {}
+
+    def attrs(obj, skip=()):
+        for key in sorted(obj.attrs):
+            if key not in skip:
+                h.update(f"@{key}=".encode())
+                _feed(h, obj.attrs[key])
+
+    def walk(grp):
+        for key in sorted(grp):
+            item = grp[key]
+            h.update(f"/{item.name}:".encode())
+            if isinstance(item, h5py.Group):
+                attrs(item)
+                walk(item)
+            else:
+                arr = data[item.name] = item[()]
+                _feed(h, arr)
+                attrs(item)
+
+    attrs(h5, skip=(CHECKSUM, COMPLETE))
+    walk(h5)
+    return f"sha256:{h.hexdigest()}", data
+
+
+def _feed(h, value) -> None:
+    """Add one attribute value or dataset to hash ``h`` (strings as UTF-8; arrays as dtype, shape, bytes)."""
+    if isinstance(value, bytes):
+        value = value.decode("utf-8", "surrogateescape")
+    if isinstance(value, str):
+        h.update(b"s" + value.encode("utf-8", "surrogateescape") + b"\0")
+        return
+    arr = np.asarray(value)
+    if arr.dtype.kind == "O":  # variable-length strings in a dataset or attribute array
+        for item in arr.ravel():
+            _feed(h, item)
+        return
+    h.update(f"a{arr.dtype.str}{arr.shape}".encode())
+    h.update(np.ascontiguousarray(arr).tobytes())
+
+
+def load_checkpoint(path: str | Path) -> Result | None:
+    """A checkpoint (a sub-run's or an ensemble member's file) if it is present and verifies, else None:
+    a truncated, corrupted, marker-less or checksum-less file is treated as missing, with a
+    :class:`DamagedFileWarning` naming it (the caller recomputes and overwrites it atomically)."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        return Result.load(path, strict=True)
+    except (ValueError, OSError) as exc:  # DamagedFileError, a foreign file, an unreadable file
+        warnings.warn(f"granlammps: checkpoint {path} is not trusted ({exc}); recomputing it", DamagedFileWarning,
+                      stacklevel=2)
+        return None
+
+
+def log_checkpoint(event: str, path: str | Path) -> None:
+    """Append "EVENT NAME" to the file named by ``$GRANLAMMPS_CACHE_LOG`` (debugging and tests: which
+    checkpoints were "reused" and which "computed"); nothing when it is unset."""
+    log = os.environ.get(CACHE_LOG)
+    if log:
+        with open(log, "a") as fh:
+            fh.write(f"{event} {Path(path).name}\n")
+
+
+@contextlib.contextmanager
+def entry_lock(path: str | Path):
+    """An exclusive lock (``fcntl.flock`` on ``<path>.lock``) around computing one checkpoint, so that a
+    second process on the same folder waits for the first and then reuses its file.  The lock file is
+    left in place (removing it would race with a waiting process)."""
+    import fcntl
+
+    lock = Path(f"{path}.lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def check_writable(folder: str | Path, field: str = "--out") -> Path:
+    """``folder``, created if needed, after checking that this process can write a file in it; else a
+    ScenarioError naming ``field`` (before any run starts, not after hours of computing)."""
+    from granlammps.errors import require
+
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".granlammps-write-check-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        require(False, field, "a folder that can be created and written", f"{folder}: {exc.strerror or exc}")
+    return folder
 
 
 def provenance(engine: str, dt: float, steps: int, wall_s: float, ranks: int = 1, seed=None, **extra) -> dict:

@@ -10,17 +10,21 @@ on the chain engine, in turn in LAMMPS; the Result's leading axis is the member.
 With ``store=DIR`` each member's result is written to DIR as soon as it is
 finished, and found there (not run again) on a rerun of the same scene and seed
 (same engine and package version): a larger ensemble reuses the members a
-smaller one finished.
+smaller one finished.  A member file is trusted only if its checksum and completeness marker verify
+(:func:`granlammps.results.load_checkpoint`: a damaged one is run again and overwritten), and the
+missing members are computed under an exclusive lock on the ensemble's entry in the store
+(:func:`granlammps.results.entry_lock`): a second process on the same store waits, then reuses them.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 from pathlib import Path
 
 from granlammps import __version__
 from granlammps.errors import require
 from granlammps.observe.observers import time_axes, units
-from granlammps.results import Result
+from granlammps.results import Result, entry_lock, load_checkpoint, log_checkpoint
 from granlammps.scene.batch import Batch
 from granlammps.scene.beam import BeamScene
 from granlammps.scene.ensemble import Ensemble
@@ -111,14 +115,32 @@ def _shared(ens: Ensemble) -> set[str]:
     return set(time_axes(obs, ens.span())) | {name for name, u in units(obs).items() if u == "1"}
 
 
-def _stored(ens: Ensemble, engine: str, store, comm, options: str = "") -> tuple[list, dict]:
-    """(member file paths, {k: Result} of the members already in ``store``); every rank of ``comm``
-    follows what its rank 0 (the writer) sees."""
+def _stored(ens: Ensemble, engine: str, store, comm, options: str = "", have: dict | None = None) -> tuple[list, dict]:
+    """(member file paths, {k: Result} of the members already in ``store`` whose files verify, added to
+    ``have``, the ones known already); every rank of ``comm`` follows what its rank 0 (the writer, which
+    verifies them) sees."""
     paths = [_member_path(store, ens, engine, k, options) for k in range(ens.realizations)]
-    found = [p is not None and p.exists() for p in paths]
+    done = dict(have or {})
+    look = [k for k, p in enumerate(paths) if p is not None and k not in done]
+    rank = 0 if comm is None else comm.rank
+    new = {k: res for k in look if (res := load_checkpoint(paths[k])) is not None} if rank == 0 else {}
+    found = sorted(new)
     if comm is not None and comm.size > 1:
-        found = comm.bcast(found if comm.rank == 0 else None, root=0)
-    return paths, {k: Result.load(p) for k, (p, ok) in enumerate(zip(paths, found)) if ok}
+        found = comm.bcast(found if rank == 0 else None, root=0)
+    if rank != 0:
+        new = {k: Result.load(paths[k], strict=True) for k in found}
+    for k in found if rank == 0 else ():
+        log_checkpoint("reused", paths[k])
+    done.update(new)
+    return paths, done
+
+
+@contextlib.contextmanager
+def _store_lock(paths: list, comm):
+    """The ensemble's entry in its store locked by rank 0 of ``comm`` (nothing without a store)."""
+    rank = 0 if comm is None else comm.rank
+    with entry_lock(paths[0]) if paths and paths[0] is not None and rank == 0 else contextlib.nullcontext():
+        yield
 
 
 def _stacked(ens: Ensemble, done: dict) -> Result:
@@ -136,13 +158,17 @@ def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integra
         return res
     options = f"{integrator}|" + "|".join(f"{k}={v}" for k, v in sorted(kernel.items()) if k != "kernel")
     paths, done = _stored(ens, engine, store, comm, options)
-    todo = [k for k in range(ens.realizations) if k not in done]
-    rank = 0 if comm is None else comm.rank
-    for start, count in _contiguous(todo) if todo else ():
-        res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=count, start=start)
-        for j in range(count):
-            done[start + j] = _member_of(res, j, _shared(ens))
-            _save(done[start + j], paths[start + j], rank)
+    if len(done) == ens.realizations:
+        return _stacked(ens, done)
+    with _store_lock(paths, comm):
+        paths, done = _stored(ens, engine, store, comm, options, done)  # another process may have run some meanwhile
+        todo = [k for k in range(ens.realizations) if k not in done]
+        rank = 0 if comm is None else comm.rank
+        for start, count in _contiguous(todo) if todo else ():
+            res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=count, start=start)
+            for j in range(count):
+                done[start + j] = _member_of(res, j, _shared(ens))
+                _save(done[start + j], paths[start + j], rank)
     return _stacked(ens, done)
 
 
@@ -155,23 +181,27 @@ def _run_lammps_ensemble(ens: Ensemble, workdir, comm, progress, store, group_si
     require(isinstance(k, int) and k >= 1 and comm.size % k == 0, "group_size",
             f"a divisor of the number of MPI ranks ({comm.size})", group_size)
     paths, done = _stored(ens, "lammps", store, comm)
-    todo = [m for m in range(ens.realizations) if m not in done]
-    groups, color = comm.size // k, comm.rank // k
-    sub = comm if groups == 1 else comm.Split(color, comm.rank)
-    mine = {}
-    try:
-        for m in todo[color::groups]:
-            member_dir = None if workdir is None else Path(workdir) / f"member-{m:04d}"
-            mine[m] = _run_one(ens.member(m), "lammps", member_dir, sub, progress, None, "auto")
-            _save(mine[m], paths[m], sub.rank)
-    finally:
-        if sub is not comm:
-            sub.Free()
-    if groups > 1:  # every rank gets every member (each group's rank 0 contributes its own)
-        for part in comm.allgather(mine if comm.rank % k == 0 else {}):
-            done.update(part)
-    else:
-        done.update(mine)
+    if len(done) == ens.realizations:
+        return _stacked(ens, done)
+    with _store_lock(paths, comm):
+        paths, done = _stored(ens, "lammps", store, comm, have=done)  # another process may have run some meanwhile
+        todo = [m for m in range(ens.realizations) if m not in done]
+        groups, color = comm.size // k, comm.rank // k
+        sub = comm if groups == 1 else comm.Split(color, comm.rank)
+        mine = {}
+        try:
+            for m in todo[color::groups]:
+                member_dir = None if workdir is None else Path(workdir) / f"member-{m:04d}"
+                mine[m] = _run_one(ens.member(m), "lammps", member_dir, sub, progress, None, "auto")
+                _save(mine[m], paths[m], sub.rank)
+        finally:
+            if sub is not comm:
+                sub.Free()
+        if groups > 1:  # every rank gets every member (each group's rank 0 contributes its own)
+            for part in comm.allgather(mine if comm.rank % k == 0 else {}):
+                done.update(part)
+        else:
+            done.update(mine)
     return _stacked(ens, done)
 
 
@@ -198,3 +228,4 @@ def _member_of(res: Result, j: int, shared: set[str]) -> Result:
 def _save(res: Result, path, rank: int) -> None:
     if path is not None and rank == 0:
         res.save(path)
+        log_checkpoint("computed", path)

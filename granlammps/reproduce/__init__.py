@@ -7,6 +7,7 @@ catalog views (``--list``, the README table) are in :mod:`granlammps.reproduce.r
 """
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import os
@@ -62,21 +63,45 @@ class Context:
         written to the same ``--out``) if an earlier, possibly interrupted, run finished the
         same sub-run (same name, mode, seed, package version and ``key``, a fingerprint of its
         inputs), else computed and saved atomically (rank 0).  A long reproduction thus
-        resumes where it stopped, and experiments sharing runs compute them once."""
+        resumes where it stopped, and experiments sharing runs compute them once.
+
+        A cache file is trusted only if its completeness marker and checksum verify
+        (:func:`granlammps.results.load_checkpoint`); a damaged one is recomputed and overwritten.
+        Computing holds an exclusive lock on the entry (``<file>.lock``, rank 0): a second process
+        sharing the folder waits, then reuses the file instead of computing it again.
+        ``$GRANLAMMPS_CACHE_LOG`` (a file) logs each entry "reused" or "computed"."""
         import hashlib
 
         from granlammps import __version__
-        from granlammps.results import Result
+        from granlammps.results import entry_lock, log_checkpoint
 
         tag = hashlib.sha1(f"{__version__}|{self.mode}|{self.seed}|{key}".encode()).hexdigest()[:12]
         path = self.out.parent / "cache" / f"{name}-{tag}.h5"
-        found = path.exists() if self.comm is None else self.comm.bcast(path.exists() if self.rank == 0 else None)
-        if found:
-            return Result.load(path)
-        res = compute()
-        if self.rank == 0:
-            res.save(path)
+        res = self._reuse(path)
+        if res is not None:
+            return res
+        with entry_lock(path) if self.rank == 0 else contextlib.nullcontext():
+            res = self._reuse(path)  # finished by another process while this one waited for the lock
+            if res is not None:
+                return res
+            res = compute()
+            if self.rank == 0:
+                res.save(path)
+                log_checkpoint("computed", path)
         return res
+
+    def _reuse(self, path: Path):
+        """The verified checkpoint at ``path`` on every rank (rank 0 verifies), or None."""
+        from granlammps.results import Result, load_checkpoint, log_checkpoint
+
+        res = load_checkpoint(path) if self.rank == 0 else None
+        found = res is not None if self.comm is None else self.comm.bcast(res is not None if self.rank == 0 else None)
+        if not found:
+            return None
+        if self.rank == 0:
+            log_checkpoint("reused", path)
+            return res
+        return Result.load(path, strict=True)
 
 
 @dataclass
@@ -147,6 +172,9 @@ def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", s
     if isinstance(realizations, str):
         realizations = parse_realizations(realizations)
     _check_realizations(realizations)
+    from granlammps.results import check_writable
+
+    check_writable(out)  # before any run: an unwritable --out would lose the whole run at the end
     folder = Path(out) / eid
     ctx = Context(id=eid, mode=mode, seed=seed, out=folder, comm=comm, realizations=realizations,
                   group_size=group_size, progress=progress)

@@ -7,10 +7,19 @@ observers: velocities gathered by atom id, per-contact forces from
 with ``np.bincount`` and summed over ranks.  Potential energy is
 V = (2/5) F delta with delta = R_i + R_j - dist, since ``pair granular`` does
 not tally energy.  Only rank 0 writes files.
+
+Errors: a LAMMPS error raised on every rank of the run (``error->all``: lost atoms, an invalid
+command, ...) becomes :class:`LammpsRunError` (a ScenarioError: the CLI prints it on one line and
+exits 2) on every rank.  An error on one rank only (LAMMPS' ``MPIAbortException``), a LAMMPS error in
+a sub-group of the MPI world (the other groups would wait for it) and any other exception raised
+while LAMMPS runs on several ranks are printed by the failing rank, which then calls
+``MPI_Abort`` (status 2 for LAMMPS errors, 1 otherwise): the other ranks, possibly waiting in a
+collective, end instead of hanging.
 """
 from __future__ import annotations
 
 import contextlib
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -18,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from granlammps.errors import LammpsUnavailableError
+from granlammps.errors import LammpsUnavailableError, ScenarioError
 from granlammps.engines.lammps.deck import (CONTACT_IDS, CONTACT_KINDS, CONTACTS, DISPLACEMENT, DUMP_FILE,
                                             FORCE_DUMP_FILE, KE, render_deck, write_inputs)
 from granlammps.observe import observers as O
@@ -30,6 +39,10 @@ INSTALL_HINT = (
     "install the LAMMPS wheel with MPI support and mpi4py: pip install 'lammps[mpi]' mpi4py "
     "(mpi4py.MPI must be imported before lammps so that libmpi.so.12 is found)"
 )
+
+
+class LammpsRunError(ScenarioError):
+    """LAMMPS stopped with an error (its message, on one line); raised on every rank of the run."""
 
 
 def load_lammps():
@@ -304,6 +317,9 @@ def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdi
                 lmp.commands_string(deck.setup)
                 version = lmp.version()
                 out = _drive(lmp, comm, p, observers, dt, steps, progress)
+            except Exception as exc:
+                _fail(exc, comm, MPI, lammps_mod, name, workdir is not None and wd / "log.lammps")
+                raise
             finally:
                 lmp.close()
         wall = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX)
@@ -315,6 +331,37 @@ def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdi
     prov = provenance("lammps", dt, steps, wall, ranks=comm.size, seed=seed, lammps_version=version,
                       integrator="velocity Verlet (fix nve)", deck=deck.deck_name)
     return Result(engine="lammps", scene=name, arrays=out, provenance=prov, units=O.units(observers))
+
+
+def _fail(exc: Exception, comm, MPI, lammps_mod, name: str, log) -> None:
+    """Turn ``exc``, raised while LAMMPS ran on ``comm``, into a :class:`LammpsRunError` raised on every rank
+    (a LAMMPS error of every rank of the MPI world), or end the MPI job: print it on this rank and
+    ``MPI_Abort`` (2 for a LAMMPS error, 1 for any other exception) when other ranks may be waiting for
+    this one (an error of this rank alone, or of a sub-group of the world).  Returns for an exception
+    to re-raise unchanged (one process, not a LAMMPS error)."""
+    import sys
+    import traceback
+
+    one_rank = isinstance(exc, getattr(lammps_mod, "MPIAbortException", ()))
+    from_lammps = one_rank or (type(exc) is Exception and str(exc).lstrip().startswith("ERROR"))
+    world = MPI.COMM_WORLD.size
+    text = " | ".join(line.strip() for line in str(getattr(exc, "message", exc)).splitlines() if line.strip())
+    msg = f"LAMMPS run {name!r} failed: {text}" + (f" (log: {log})" if log else "")
+    if isinstance(exc, ScenarioError) and comm.size == world:  # a user error, the same on every rank
+        return
+    if world == 1 or (from_lammps and not one_rank and comm.size == world):
+        if from_lammps:
+            raise LammpsRunError(msg) from exc
+        return
+    if from_lammps:
+        print(f"granlammps: error (rank {MPI.COMM_WORLD.rank}): {msg}", file=sys.stderr, flush=True)
+    else:
+        traceback.print_exc()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    code = 2 if from_lammps else 1
+    MPI.COMM_WORLD.Abort(code)
+    os._exit(code)  # MPICH's MPI_Abort may return to the caller before the process manager ends the job
 
 
 def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:
