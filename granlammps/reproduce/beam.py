@@ -7,7 +7,8 @@ centre of the top edge; the recorded deflection is ``u_y`` of that node, normali
 
 :func:`beam_system` is the one place the beam and its chain are assembled (mesh, Q4 stiffness and
 lumped mass, clamped ends condensed, Hertz bars on the top-edge x dofs, the spheres' mass);
-:func:`harmonic_run` the one place the Newmark integrator is called.  The sweeps (``beam-linear-sweep``,
+:func:`harmonic_run` (one frequency) and :func:`harmonic_runs` (several, stepped as one batch) the places
+the Newmark integrator is called for the sweeps.  The sweeps (``beam-linear-sweep``,
 ``beam-embedded-sweep``, ``beam-precompression``) follow the verifications (one module: reproductions do
 not import each other).
 
@@ -138,6 +139,43 @@ def harmonic_run(system: BeamSystem, freq: float, duration: float, dt: float, to
     return Result(engine="fem", scene=f"beam-{freq:g}Hz", arrays=arrays,
                   provenance=provenance("fem", dt, steps, wall, freq_hz=freq, system=system.key),
                   units={"time": "s", "displacement": "m", "dbar": "1"})
+
+
+def harmonic_runs(system: BeamSystem, freqs, duration: float, dt: float, tol: float = 1e-3,
+                  stats: dict | None = None) -> list:
+    """:func:`harmonic_run` at each of ``freqs`` [Hz], the runs stepped together as the columns of one
+    :func:`~granlammps.engines.fem.newmark.newmark_batch` (one multi-right-hand-side solve per Newton
+    iteration instead of one solve per run; each run's arrays are its single run's bit for bit,
+    tests/test_fem_batch.py).  Results in the order of ``freqs``, each as :func:`harmonic_run` gives
+    (same arrays, units and provenance fields), ``wall_s`` the batch's wall time split evenly.  ``stats``:
+    a dict, if given, gets the batch's Newton counts (:func:`~granlammps.engines.fem.newmark.newmark_batch`)."""
+    freqs = [float(f) for f in np.asarray(freqs, dtype=float).ravel()]
+    require(len(freqs) >= 1, "freqs", "at least one frequency [Hz]", len(freqs))
+    for f in freqs:
+        require(bool(np.isfinite(f)) and f > 0, "freq", "a positive frequency [Hz]", f)
+    steps = int(round(duration / dt))
+    omegas = [2.0 * np.pi * f for f in freqs]
+    column = system.load[:, None]
+
+    def loads(t):
+        return column * np.array([np.sin(w * t) for w in omegas])[None, :]   # harmonic_run's, column by column
+
+    t0 = time.perf_counter()
+    gen = newmark.newmark_batch(system.stiffness, system.mass, system.bars, loads, dt, steps, tol=tol, stats=stats)
+    times, probe = [], []
+    for t, d, _, _ in gen:
+        times.append(t)
+        probe.append(d[system.probe])
+    wall = (time.perf_counter() - t0) / len(freqs)
+    times, probe = np.array(times), np.array(probe)
+    out = []
+    for j, freq in enumerate(freqs):
+        disp = np.ascontiguousarray(probe[:, j])
+        arrays = {"time": times.copy(), "displacement": disp, "dbar": disp / system.d_ref}
+        out.append(Result(engine="fem", scene=f"beam-{freq:g}Hz", arrays=arrays,
+                          provenance=provenance("fem", dt, steps, wall, freq_hz=freq, system=system.key),
+                          units={"time": "s", "displacement": "m", "dbar": "1"}))
+    return out
 
 
 # ----------------------------------------------------------------------------- beam theory
@@ -431,7 +469,8 @@ def _convergence_figure(sz, runs, freq, dts, dt_mesh):
 #
 # ``beam-linear-sweep``, ``beam-embedded-sweep``, ``beam-precompression``: frequency sweeps (SPEC.md §6).
 #
-# Each frequency is one run from rest (:func:`harmonic_run`) whose amplitude is
+# Each frequency is one run from rest (:func:`harmonic_run`; a sweep steps its missing points together,
+# :func:`harmonic_runs`, with the same results) whose amplitude is
 # half the peak-to-peak of the top-centre deflection d-bar over the whole run
 # (:func:`granlammps.analysis.sweeps.steady_amplitude`: for the undamped beam the envelope maximum).
 # A sweep is a coarse grid (the thesis' range in full mode; in quick mode a range about the mesh's
@@ -441,30 +480,59 @@ def _convergence_figure(sz, runs, freq, dts, dt_mesh):
 # Points: each run is written when done (``<out>/cache/``, one file per point, keyed by its inputs),
 # so a rerun skips finished points; with ``ctx.comm`` of several ranks, rank r runs the points
 # r::size of every batch (per-rank files, no collective inside a run) and the amplitudes are
-# gathered on every rank, which then all choose the same refinement.
+# gathered on every rank, which then all choose the same refinement.  A rank's missing points of a
+# batch (a coarse grid, an extension, a refinement round) are computed as one :func:`harmonic_runs`
+# batch, then each stored under its own name and key, as a point computed alone would be.
+
+
+class _Missing(Exception):
+    """Raised inside ``ctx.cached`` by :meth:`Sweep.stored` to learn that a point is not stored yet."""
 
 
 class Sweep:
-    """Amplitudes of one system at any frequencies: one cached run per point, spread over the ranks."""
+    """Amplitudes of one system at any frequencies: one cached run per point, spread over the ranks; the
+    points a call finds missing on a rank are computed as one batch (:func:`harmonic_runs`)."""
 
     def __init__(self, ctx: Context, system, sz: dict, name: str):
         self.ctx, self.system, self.name = ctx, system, name
         self.local = replace(ctx, comm=None)   # per-rank caching: no collective inside a point
         self.duration, self.dt = float(sz["duration_s"]), float(sz["dt_s"])
         self.tol = float(sz["tol"] if system.bars is None else sz["chain_tol"])
-        self.point_wall = []   # wall time [s] of each point computed on this rank
+        self.point_wall = []   # wall time [s] of each point computed on this rank (a batch's split evenly)
+
+    def _cached(self, freq: float, compute) -> Result:
+        """``ctx.cached`` of the point at ``freq`` [Hz] (its name and key as ever: old points stay valid)."""
+        key = f"{self.system.key}|{freq!r}|{self.duration}|{self.dt}|{self.tol}"
+        return self.local.cached(f"{self.name}-{freq:.4f}Hz", compute, key=key)
 
     def run(self, freq: float) -> Result:
-        """The (cached) run at ``freq`` [Hz]."""
-        key = f"{self.system.key}|{freq!r}|{self.duration}|{self.dt}|{self.tol}"
+        """The (cached) run at ``freq`` [Hz], computed alone if not stored."""
+        return self._cached(freq, lambda: self._compute([freq])[0])
 
-        def compute():
-            t0 = time.perf_counter()
-            res = harmonic_run(self.system, freq, self.duration, self.dt, self.tol)
-            self.point_wall.append(time.perf_counter() - t0)
-            return res
+    def stored(self, freq: float) -> Result | None:
+        """The stored run at ``freq`` [Hz], or None (nothing computed)."""
+        def missing():
+            raise _Missing
 
-        return self.local.cached(f"{self.name}-{freq:.4f}Hz", compute, key=key)
+        try:
+            return self._cached(freq, missing)
+        except _Missing:
+            return None
+
+    def runs(self, freqs) -> list:
+        """The (cached) runs at ``freqs`` [Hz] on this rank: the missing ones computed as one batch, each
+        then stored as if computed alone (so a rerun skips it)."""
+        freqs = [float(f) for f in freqs]
+        found = [self.stored(f) for f in freqs]
+        todo = [f for f, res in zip(freqs, found) if res is None]
+        fresh = dict(zip(todo, self._compute(todo))) if todo else {}
+        return [res if res is not None else self._cached(f, lambda f=f: fresh[f]) for f, res in zip(freqs, found)]
+
+    def _compute(self, freqs: list) -> list:
+        t0 = time.perf_counter()
+        out = harmonic_runs(self.system, freqs, self.duration, self.dt, self.tol)
+        self.point_wall.extend([(time.perf_counter() - t0) / len(freqs)] * len(freqs))
+        return out
 
     def histories(self, freqs) -> list:
         """The runs at ``freqs`` [Hz]: those not yet stored computed over the ranks first, then read by all."""
@@ -472,19 +540,18 @@ class Sweep:
         return [self.run(float(f)) for f in freqs]
 
     def __call__(self, freqs) -> np.ndarray:
-        """Amplitudes (half peak-to-peak of d-bar) at ``freqs`` [Hz], every rank getting all of them."""
+        """Amplitudes (half peak-to-peak of d-bar) at ``freqs`` [Hz], every rank getting all of them; rank r
+        runs the points r::size, its missing ones as one batch."""
         freqs = np.asarray(freqs, float)
         comm = self.ctx.comm
         rank, size = (0, 1) if comm is None else (comm.rank, comm.size)
-        mine = {i: self._amplitude(freqs[i]) for i in range(rank, freqs.size, size)}
+        share = list(range(rank, freqs.size, size))
+        mine = {i: steady_amplitude(res["time"], res["dbar"])
+                for i, res in zip(share, self.runs(freqs[share]))}
         if size > 1:
             for part in comm.allgather(mine):
                 mine.update(part)
         return np.array([mine[i] for i in range(freqs.size)])
-
-    def _amplitude(self, freq: float) -> float:
-        res = self.run(float(freq))
-        return steady_amplitude(res["time"], res["dbar"])
 
 
 def coarse_grid(sz: dict, mode_hz: float) -> np.ndarray:

@@ -35,6 +35,15 @@ Solvers (``solver=``):
   solve and one (n, n_bars) product per iteration instead of a sparse LU
   (benchmarks/fem_step_cost.py).  Without bars it is one solve per step.
 
+Many load histories at once (:func:`newmark_batch`, solver "schur" only): F runs of one system (a
+frequency sweep's points) as the F columns of (n, F) states.  Per Newton iteration one
+multi-right-hand-side solve with the one factorisation serves the columns still iterating; each
+column keeps its own active bars, small Cholesky solve and stopping test, and each operation on a
+column is the single run's, so every column is its :func:`newmark` run bit for bit
+(tests/test_fem_batch.py).  On the 100 x 6 beam with the chain a point of a 16-frequency batch costs
+1/2.4 of a single run, of a 4-frequency batch 1/1.8 (benchmarks/fem_sweep_cost.py, 2000 steps): the
+solve is shared, the per-column ``B u`` product and small Cholesky solve are not.
+
 Note: the criterion is relative to the whole displacement, so on a problem
 whose rigid motion dwarfs the deformation (a struck free chain) it is coarse.
 Measured on the 40-sphere verification chain (tests/test_fem_bars.py): at dt = 5e-8 s
@@ -246,3 +255,178 @@ def _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, new
         v = v + dt * ((1.0 - gamma) * a + gamma * a_new)
         d, a = x, a_new
         yield t, d, v, a
+
+
+# ----------------------------------------------------------------------------- many load histories at once
+
+def newmark_batch(stiffness, mass, bars=None, loads=None, dt: float = 1e-4, steps: int | None = None, *,
+                  d0=None, v0=None, beta: float = 0.25, gamma: float = 0.5, tol: float = 1e-3,
+                  max_iter: int = 50, solver: str = "schur", stats: dict | None = None):
+    """Generator of ``(t, D, V, A)`` [s, m, m/s, m/s^2], each of D, V, A (n, F): ``F`` independent runs of
+    :func:`newmark` (same system, one load history per column) stepped together.
+
+    ``loads``: ``f(t)`` -> (n, F) [N], column j the load of run j (required: it fixes F, read at t = 0);
+    ``d0``, ``v0``: (n,) or (n, F) [m, m/s] (zero by default).  The other arguments are :func:`newmark`'s;
+    ``solver`` must be "schur" (the one factorisation of ``A = K_lin + M / (beta dt^2)`` is shared by the
+    columns; "full" would refactorise per column and gains nothing).  Per step the columns' sparse solves
+    are one multi-right-hand-side solve with that factorisation; each column's small Schur system (its
+    own active bars) and its Newton stopping test are its own, and a column that has converged stops
+    iterating while the others go on.  Every operation on a column is the single run's, in the same
+    order (the multi-RHS SuperLU solve and the sparse products are exact per column, the dense
+    ``B u`` product and the small Cholesky solve are done column by column), so column j equals
+    ``newmark(..., load=lambda t: loads(t)[:, j], ...)`` bit for bit (tests/test_fem_batch.py).
+    ``stats``: as :func:`newmark`'s, ``iterations`` being a (F,) array (column j: its run's count).
+    Each yielded array is new.
+    """
+    k, mass = _checked_inputs(stiffness, mass, bars, dt, beta, gamma, tol, max_iter)
+    require(steps is None or (isinstance(steps, Integral) and not isinstance(steps, bool) and steps >= 0),
+            "steps", "an integer >= 0 or None", steps)
+    require(solver == "schur", "solver", "'schur' (the only solver of newmark_batch)", solver)
+    require(callable(loads), "loads", "a function of t returning (n, F) forces [N]", type(loads).__name__)
+    require(stats is None or isinstance(stats, dict), "stats", "a dict or None", type(stats).__name__)
+    n = mass.size
+    external = _batch_loads(loads, n)
+    f0 = external(0.0)
+    columns = f0.shape[1]
+    d, v = _initial_batch(d0, n, columns, "d0"), _initial_batch(v0, n, columns, "v0")
+    stats = {} if stats is None else stats
+    stats.update(solver=solver, steps=0, iterations=np.zeros(columns, dtype=np.int64))
+    m_eff = mass / (beta * dt * dt)
+    newton = _SchurBatch(_SchurNewton(k, m_eff, bars, d[:, 0]))
+    return _batch_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, max_iter, newton, stats)
+
+
+def _batch_loads(loads, n: int):
+    """``loads`` checked on every call: (n, F) float forces [N], F >= 1 and the same at every t."""
+    shape = []
+
+    def external(t):
+        f = np.asarray(loads(t), dtype=float)
+        ok = f.ndim == 2 and f.shape[0] == n and f.shape[1] >= 1 and (not shape or f.shape == shape[0])
+        require(ok, "loads", f"a function of t returning (n, F) forces [N], n = {n}, the same F at every t",
+                f.shape)
+        shape[:] = [f.shape]
+        return f
+
+    return external
+
+
+def _initial_batch(value, n: int, columns: int, field: str) -> np.ndarray:
+    """A (n, F) Fortran-ordered initial state from None (zeros), a (n,) vector (every column) or (n, F)."""
+    if value is None:
+        return np.zeros((n, columns), order="F")
+    out = np.array(value, dtype=float)
+    require(out.shape in ((n,), (n, columns)) and bool(np.all(np.isfinite(out))), field,
+            f"a finite vector of {n} values or a ({n}, {columns}) array", out.shape)
+    return np.asfortranarray(np.broadcast_to(out.reshape(n, -1), (n, columns)))
+
+
+class _SchurBatch:
+    """:class:`_SchurNewton` on several columns: the same factorisation, ``B``, ``G`` and operation order."""
+
+    def __init__(self, single: _SchurNewton):
+        self.single, self.linear, self.lu, self.m_eff = single, single.linear, single.lu, single.m_eff
+        if not self.linear:
+            bars = single.bars
+            self.coef = single.coef[:, None]
+            self.take = np.maximum(bars.dofs, 0)
+            self.free = (bars.dofs >= 0)[:, :, None]
+            potrf, potrs = sla.get_lapack_funcs(("potrf", "potrs"), (single.g,))
+            self.potrf, self.potrs = potrf, potrs
+            self.signed_zero = bool(np.any(np.signbit(single.g[single.g == 0.0])))
+
+    def shortening(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`Bars.shortening` of every column of ``x`` (n, m): (n_bars, m) [m]."""
+        bars = self.single.bars
+        u = np.where(self.free, x[self.take], 0.0)
+        return u[:, 0] - u[:, 1] + (bars.contacts * bars.delta0)[:, None]
+
+    def start(self, f_ext, history):
+        """Prepare a step: the right-hand sides ``f_ext + M / (beta dt^2) history`` (n, F) [N]."""
+        self.rhs = f_ext + self.m_eff[:, None] * history
+
+    def iterate(self, x: np.ndarray, cols: np.ndarray):
+        """One Newton iteration of the columns ``cols`` from their iterates ``x`` (n, len(cols))."""
+        rhs = self.rhs[:, cols]
+        if self.linear:
+            x_new = self.lu.solve(rhs)
+            return x_new, x_new - x
+        one = self.single
+        s = self.shortening(x)
+        root_s = np.sqrt(np.maximum(s, 0.0))
+        force, kt = self.coef * np.maximum(s, 0.0) * root_s, 1.5 * self.coef * root_s
+        z = self.lu.solve(rhs - one.c @ force)
+        x_new = np.array(z, order="F")
+        active = kt > 0.0
+        if not active.any():
+            return x_new, x_new - x
+        change = self.shortening(z) - s
+        for j in np.flatnonzero(active.any(axis=0)):
+            act = np.flatnonzero(active[:, j])
+            root = np.sqrt(kt[act, j])
+            # the single run's eye + (root_i g_ij) root_j, the same roundings: adding eye's off-diagonal
+            # zeros only turns a -0.0 into 0.0, done if G has a -0.0 entry
+            small = one.g.take(act, 0).take(act, 1)
+            small *= root[:, None]
+            small *= root
+            if self.signed_zero:
+                small += 0.0
+            small.flat[::act.size + 1] += 1.0
+            u = np.zeros(force.shape[0])
+            u[act] = root * self._cho_solve(small, root * change[act, j])
+            x_new[:, j] = z[:, j] - one.b @ u
+        return x_new, x_new - x
+
+    def _cho_solve(self, small, rhs):
+        """``cho_solve(cho_factor(small), rhs)`` by the same LAPACK calls, without scipy's wrappers."""
+        c, info = self.potrf(small, lower=0, overwrite_a=0, clean=0)
+        if info != 0:
+            raise ScenarioError(f"newmark_batch: the bar-space system is not positive definite (potrf info {info})")
+        out, info = self.potrs(c, rhs, lower=0, overwrite_b=0)
+        return out
+
+
+def _batch_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, max_iter, newton, stats):
+    """The generator behind :func:`newmark_batch` (inputs checked): :func:`_steps` column-masked."""
+    n, columns = d.shape
+    a = np.empty((n, columns), order="F")
+    for j in range(columns):                                 # the initial state column by column, as newmark
+        f_bar = bars.internal_force(d[:, j]) if bars is not None else 0.0
+        a[:, j] = (f0[:, j] - (k @ d[:, j] + f_bar)) / mass
+    t, step = 0.0, 0
+    yield t, d, v, a
+    while steps is None or step < steps:
+        step += 1
+        t = step * dt
+        history = d + dt * v + (0.5 - beta) * dt * dt * a
+        newton.start(external(t), history)
+        x = np.asfortranarray(d + dt * v + 0.5 * dt * dt * a)
+        todo = np.arange(columns)
+        for it in range(1, max_iter + 1):
+            x_old = x[:, todo]
+            x_new, delta = newton.iterate(x_old, todo)
+            x[:, todo] = x_new
+            if newton.linear:
+                stats["iterations"] += 1
+                break
+            done = np.array([_converged(delta[:, i], x_old[:, i], tol) for i in range(todo.size)])
+            stats["iterations"][todo[done]] += it
+            todo = todo[~done]
+            if todo.size == 0:
+                break
+        else:
+            j = int(todo[0])
+            raise ScenarioError(f"newmark_batch: Newton did not converge in max_iter = {max_iter} iterations at "
+                                f"step {step} (t = {t:.6g} s) for column {j} (of {columns}) (tol {tol:g}): "
+                                "reduce dt or raise max_iter")
+        stats["steps"] = step
+        a_new = (x - history) / (beta * dt * dt)
+        v = v + dt * ((1.0 - gamma) * a + gamma * a_new)
+        d, a = x, a_new
+        yield t, d, v, a
+
+
+def _converged(delta: np.ndarray, x_old: np.ndarray, tol: float) -> bool:
+    """:func:`_steps`' stopping test on one column: ``||delta|| == 0`` or ``||delta|| < tol ||x_old||``."""
+    size, ref = np.linalg.norm(delta), np.linalg.norm(x_old)
+    return bool(size == 0.0 or size < tol * ref)

@@ -1,0 +1,89 @@
+"""The batched Newmark integrator (engines/fem/newmark.py ``newmark_batch``) against single runs.
+
+Each column of a batch must be its own single :func:`newmark` run: the same displacements, velocities
+and Newton iteration counts.  Measured: bit-identical (largest difference 0.0) on the 10 x 2 and
+20 x 2 beams with and without the chain, with precompression, and on the full 100 x 6 beam with the
+chain (1000 steps, 3 frequencies); so the tests ask for exact equality.
+"""
+import numpy as np
+import pytest
+
+from granlammps.engines.fem import newmark
+from granlammps.errors import ScenarioError
+from granlammps.reproduce import beam
+from granlammps.scene.files import sizes
+
+FREQS = (48.0, 61.5, 75.0)   # [Hz] about the 20 x 2 beam's first mode (~70 Hz with the spheres)
+DT, STEPS = 2.0e-4, 300
+
+
+def _system(reading, delta=0.0):
+    return beam.beam_system(sizes("beam", "quick", "beam-embedded-sweep"), 20, 2, reading, delta)
+
+
+def _loads(system, freqs):
+    omegas = [2.0 * np.pi * f for f in freqs]
+    return lambda t: system.load[:, None] * np.array([np.sin(w * t) for w in omegas])[None, :]
+
+
+@pytest.mark.parametrize("reading, delta, tol", [(None, 0.0, 1e-3), ("on_beam", 0.0, 1e-8),
+                                                 ("in_channel", 5e-4, 1e-8)])
+def test_batch_columns_are_the_single_runs_bit_for_bit(reading, delta, tol):
+    system = _system(reading, delta)
+    stats = {}
+    batch = [(d.copy(), v.copy()) for _, d, v, _ in newmark.newmark_batch(
+        system.stiffness, system.mass, system.bars, _loads(system, FREQS), DT, STEPS, tol=tol, stats=stats)]
+    assert len(batch) == STEPS + 1 and stats["steps"] == STEPS
+    for j, f in enumerate(FREQS):
+        one = {}
+        single = list(newmark.newmark(system.stiffness, system.mass, system.bars,
+                                      lambda t, w=2.0 * np.pi * f: system.load * np.sin(w * t), DT, STEPS,
+                                      tol=tol, stats=one))
+        assert one["iterations"] == stats["iterations"][j]
+        for (_, d, v, _), (bd, bv) in zip(single, batch):
+            assert np.array_equal(d, bd[:, j]) and np.array_equal(v, bv[:, j])   # measured: 0.0
+    if reading is not None:   # the chain made Newton iterate: the columns' counts are their own
+        assert stats["iterations"].min() > STEPS
+
+
+def test_harmonic_runs_equal_harmonic_run():
+    system = _system("on_beam")
+    runs = beam.harmonic_runs(system, FREQS[:2], 0.02, DT, 1e-8)
+    for f, res in zip(FREQS[:2], runs):
+        ref = beam.harmonic_run(system, f, 0.02, DT, 1e-8)
+        assert res.scene == ref.scene and res.units == ref.units
+        assert set(res.provenance) == set(ref.provenance) and res.provenance["freq_hz"] == f
+        for name in ("time", "displacement", "dbar"):
+            assert np.array_equal(res[name], ref[name])
+
+
+def test_batch_refuses_other_solvers_and_bad_loads():
+    system = _system("on_beam")
+    with pytest.raises(ScenarioError, match="solver"):
+        newmark.newmark_batch(system.stiffness, system.mass, system.bars, _loads(system, FREQS), DT, 5,
+                              solver="full")
+    with pytest.raises(ScenarioError, match="loads"):
+        newmark.newmark_batch(system.stiffness, system.mass, system.bars, lambda t: system.load, DT, 5)
+    with pytest.raises(ScenarioError, match="loads"):
+        newmark.newmark_batch(system.stiffness, system.mass, system.bars, None, DT, 5)
+    with pytest.raises(ScenarioError, match="d0"):
+        newmark.newmark_batch(system.stiffness, system.mass, system.bars, _loads(system, FREQS), DT, 5,
+                              d0=np.zeros((system.mass.size, 2)))
+
+
+def test_sweep_batches_missing_points_and_reuses_stored_ones(tmp_path):
+    from granlammps.reproduce import Context
+
+    sz = {"duration_s": 0.01, "dt_s": DT, "tol": 1e-3, "chain_tol": 1e-8}
+    ctx = Context(id="beam-embedded-sweep", mode="quick", seed=0, out=tmp_path / "beam-embedded-sweep")
+    system = _system("on_beam")
+    first = beam.Sweep(ctx, system, sz, "test-batch")
+    amps = first([50.0, 60.0])
+    assert len(first.point_wall) == 2                     # one batch of the two missing points
+    again = beam.Sweep(ctx, system, sz, "test-batch")
+    more = again([60.0, 70.0, 50.0])
+    assert len(again.point_wall) == 1                     # only 70 Hz was missing
+    assert more[0] == amps[1] and more[2] == amps[0]
+    alone = beam.harmonic_run(system, 70.0, 0.01, DT, 1e-8)
+    from granlammps.analysis.sweeps import steady_amplitude
+    assert more[1] == steady_amplitude(alone["time"], alone["dbar"])
