@@ -66,7 +66,7 @@ def cmd_run(args) -> int:
 
     scene = load_scene(args.scene)
     if args.h5md:
-        _check_h5md(scene)
+        _check_h5md(scene, args.engine)
     out = check_writable(args.out)
     workdir = out / f"{scene.name}-lammps" if args.engine == "lammps" else None
     comm = _comm() if args.engine == "lammps" else None
@@ -79,34 +79,51 @@ def cmd_run(args) -> int:
         members = f" x {scene.realizations} members" if isinstance(scene, Ensemble) else ""
         print(f"{scene.name}: {scene.span().n_particles} spheres{members}, {scene.steps} steps of {scene.dt:.3g} s "
               f"on {args.engine} ({prov['ranks']} rank(s)), {prov['wall_s']:.2f} s wall")
+        print(_drift_line(prov.get("energy_drift"), prov.get("energy_tol"), prov.get("energy_drift_flagged")))
         print(f"result: {path}")
-        for traj in _write_h5md(scene, result, path) if args.h5md else ():
+        for traj in _write_h5md(scene, result, path, workdir) if args.h5md else ():
             print(f"trajectory (H5MD, opens with MDAnalysis.Universe): {traj}")
     return 0
 
 
-def _check_h5md(scene) -> None:
+def _drift_line(drift, tol, flagged) -> str:
+    """One line on the energy check (granlammps.engines.energy_check)."""
+    if drift is None:
+        return "energy drift: not measured (a driven run)"
+    mark = f" -- FLAGGED: above energy_tol {tol:g}" if flagged else f" (energy_tol {tol:g})"
+    count = f" in {flagged} run(s)" if flagged and not isinstance(flagged, bool) else ""
+    return f"relative energy drift |E(end) - E(0)| / E(0): {drift:.2e}{mark}{count}"
+
+
+def _check_h5md(scene, engine: str) -> None:
     """Refuse --h5md before running when the scene cannot give a trajectory."""
     from granlammps.errors import require
-    from granlammps.observe import Snapshot
+    from granlammps.observe import Every, Snapshot
     from granlammps.observe.observers import find
     from granlammps.scene.chain import ChainScene
 
     one = scene.scene if isinstance(scene, Ensemble) else scene
-    require(isinstance(one, ChainScene), "--h5md", "used with a chain scene (a packing's snapshots hold the "
-            "axial displacement only; its LAMMPS run folder keeps the 3D dump)", type(one).__name__)
-    require(find(one.observers, Snapshot) is not None, "--h5md",
-            'used with a snapshot observer in the scene file ([[observe]] kind = "snapshot")')
+    snap = find(one.observers, Snapshot)
+    require(snap is not None, "--h5md", 'used with a snapshot observer in the scene file ([[observe]] kind = "snapshot")')
+    if not isinstance(one, ChainScene):  # a packing: the trajectory is LAMMPS' dump (3D), not the axial Result
+        require(engine == "lammps" and not isinstance(scene, Ensemble), "--h5md",
+                "with --engine lammps and one scene for a packing (its 3D trajectory is LAMMPS' dump)", engine)
+        require(isinstance(snap.trigger, Every), "--h5md", "with an every-k snapshot for a packing (LAMMPS dumps it)",
+                type(snap.trigger).__name__)
 
 
-def _write_h5md(scene, result, path: Path) -> list[Path]:
+def _write_h5md(scene, result, path: Path, workdir: Path | None) -> list[Path]:
     """The H5MD trajectory beside the result file: ``<name>.<engine>.h5md`` (one per member of an ensemble:
-    ``<name>.<engine>.m<k>.h5md``)."""
-    from granlammps.h5md import write_h5md
+    ``<name>.<engine>.m<k>.h5md``); a packing's from LAMMPS' dump in ``workdir``."""
+    from granlammps.h5md import write_h5md, write_h5md_dump
+    from granlammps.scene.chain import ChainScene
 
-    if not isinstance(scene, Ensemble):
+    if isinstance(scene, Ensemble):
+        return [write_h5md(path.with_suffix(f".m{k:04d}.h5md"), result, scene, member=k)
+                for k in range(scene.realizations)]
+    if isinstance(scene, ChainScene):
         return [write_h5md(path.with_suffix(".h5md"), result, scene)]
-    return [write_h5md(path.with_suffix(f".m{k:04d}.h5md"), result, scene, member=k) for k in range(scene.realizations)]
+    return [write_h5md_dump(path.with_suffix(".h5md"), workdir, scene, scene.dt)]
 
 
 def cmd_reproduce(args) -> int:
@@ -124,6 +141,12 @@ def cmd_reproduce(args) -> int:
                             comm=comm, realizations=args.realizations, group_size=args.group_size,
                             progress=False if args.quiet else None)
     _say(f"{args.id}: wrote {folder / 'result.json'}, {folder / 'data.h5'} and figures in {folder}")
+    if _rank() == 0:
+        import json
+
+        e = json.loads((folder / "result.json").read_text()).get("energy") or {}
+        if e.get("runs"):
+            print(f"{args.id}: {e['runs']} run(s), " + _drift_line(e["max_drift"], max(e["tol"]), e["flagged"]))
     if args.record and comm.rank == 0:
         path = records.record(folder / "result.json", _command(args, comm.size), ranks=comm.size, folder=args.records,
                               note=args.note)
@@ -230,8 +253,24 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line_warnings() -> None:
+    """granlammps' own warnings (energy drift, time step, damaged checkpoints) printed on one line, rank 0."""
+    import warnings
+
+    show = warnings.showwarning
+
+    def showwarning(message, category, filename, lineno, file=None, line=None):
+        if not category.__module__.startswith("granlammps"):
+            return show(message, category, filename, lineno, file, line)
+        if _rank() == 0:
+            print(f"granlammps: warning: {message}", file=sys.stderr, flush=True)
+
+    warnings.showwarning = showwarning
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    _one_line_warnings()
     try:
         return args.func(args)
     except ScenarioError as exc:

@@ -22,8 +22,13 @@ named ``trajectory`` so that MDAnalysis builds its minimal topology from the fil
 The box is the bounding box of the reference state padded by one diameter (the LAMMPS engine's
 box); H5MD 1.1 stores its edges, not its origin: positions are the scene's coordinates.  Only the
 total compressive force (2.3) is observed per particle, a scalar, so no ``force`` group (a vector
-per particle) is written.  Packings are refused: their Snapshot holds the displacement along the
-impact axis only (the LAMMPS run folder keeps the full 3D dump).
+per particle) is written.
+
+:func:`write_h5md_dump` writes a LAMMPS run's dump (a packing, or a chain, with a Snapshot
+``Every(k)``: the run folder's ``traj.dump``) the same way, with the full 3D positions and
+velocities LAMMPS wrote (read back by MDAnalysis, float32), the box LAMMPS held at each frame and
+its boundary ("periodic" where LAMMPS' box is: the scene's periodic directions, and z in 2D; else "none").  A packing's Result holds only the
+displacement along the impact axis, so :func:`write_h5md` refuses packings.
 """
 from __future__ import annotations
 
@@ -60,6 +65,23 @@ def write_h5md(path: str | Path, result, scene, member: int = 0, length_unit: st
     with atomic_h5(path) as h5:
         _header(h5, author)
         _particles(h5.create_group("particles/trajectory"), frames, length_unit)
+    return Path(path)
+
+
+def write_h5md_dump(path: str | Path, workdir: str | Path, scene, dt: float, length_unit: str = "nm",
+                    author: str = "granlammps user") -> Path:
+    """Write the LAMMPS dump in ``workdir`` of a run of ``scene`` (steps of ``dt`` [s]) to ``path`` in
+    H5MD 1.1, atomically; returns the path."""
+    from granlammps.engines.lammps.dumps import read_trajectory
+
+    require(length_unit in LENGTH_UNITS, "length_unit", f"one of {sorted(LENGTH_UNITS)}", length_unit)
+    f = read_trajectory(workdir, scene, dt)
+    metre = LENGTH_UNITS[length_unit]
+    f.update(position=f["position"] / metre, edges=f["edges"] / metre, radius=f["radius"] / metre)
+    boundary = ["periodic" if per else "none" for per in f["periodic"]]
+    with atomic_h5(path) as h5:
+        _header(h5, author)
+        _particles(h5.create_group("particles/trajectory"), f, length_unit, boundary)
     return Path(path)
 
 
@@ -115,11 +137,11 @@ def _element(grp, name: str, step, time, value, unit: str, step_ds=None, time_ds
     return step_ds, time_ds
 
 
-def _particles(grp, f: dict, length_unit: str) -> None:
+def _particles(grp, f: dict, length_unit: str, boundary=("none",) * 3) -> None:
     """particles/trajectory: box, position, velocity, (total_compressive_force), mass, radius."""
     box = grp.create_group("box")
     box.attrs["dimension"] = np.int32(3)
-    box.attrs["boundary"] = np.array(["none"] * 3, dtype="S8")
+    box.attrs["boundary"] = np.array(list(boundary), dtype="S8")
     step, time = _element(grp, "position", f["step"], f["time"], f["position"], length_unit)
     _element(grp, "velocity", None, None, f["velocity"], "m s-1", step, time)
     _element(box, "edges", None, None, f["edges"], length_unit, step, time)

@@ -110,6 +110,9 @@ class Result:
                   for name, arr in first.arrays.items()}
         prov = dict(first.provenance, members=len(results),
                     wall_s=float(sum(r.provenance.get("wall_s", 0.0) for r in results)))
+        drifts = [r.provenance.get("energy_drift") for r in results]
+        if any(d is not None for d in drifts):  # the ensemble's drift: its worst member's
+            prov["energy_drift"] = max(d for d in drifts if d is not None)
         return cls(engine=first.engine, scene=first.scene, arrays=arrays, provenance=prov, units=dict(first.units))
 
 

@@ -103,3 +103,29 @@ def test_refusals_name_the_field(chain_run, tmp_path):
     with pytest.raises(ScenarioError, match="scene: must be a chain scene"):
         write_h5md(tmp_path / "x.h5md", res, pk)
     assert not list(tmp_path.iterdir())
+
+
+def test_a_packing_run_in_lammps_gives_its_3d_trajectory(tmp_path, capsys):
+    # a hexagonal 2D packing (periodic across, 12 layers x 2) struck at 1 m/s, through the CLI's --h5md
+    from granlammps.cli import main
+
+    scene = tmp_path / "hex.toml"
+    scene.write_text('name = "hex"\n[packing]\nlattice = "hexagonal_2d"\nn_layers = 12\nR = 5.0e-3\nnx = 2\n'
+                     '[impact]\nkind = "planar"\nspeed_m_per_s = 1.0\ntheta_deg = 90.0\n[materials]\nbig = "steel"\n'
+                     '[time]\nduration_s = 4e-5\ndt_s = 5e-8\n[[observe]]\nkind = "snapshot"\nevery = 100\n')
+    assert main(["run", str(scene), "--engine", "lammps", "--out", str(tmp_path), "--h5md", "--quiet"]) == 0
+    assert "trajectory (H5MD" in capsys.readouterr().out
+    res = g.load_results(tmp_path / "hex.lammps.h5")["result"]
+    u = _universe(tmp_path / "hex.lammps.h5md")  # MDAnalysis' units: Angstrom, ps
+    assert u.atoms.n_atoms == res["u_history"].shape[2] and len(u.trajectory) == res["u_history"].shape[1]
+    axis = g.load_scene(scene).packing.axis  # y: the impact travels along -y
+    x0 = None
+    for k, ts in enumerate(u.trajectory):
+        assert ts.time == pytest.approx(k * 100 * 5e-8 * 1e12, rel=1e-9)  # ps
+        x = ts.positions.astype(float) * 1e-10
+        x0 = x if x0 is None else x0
+        # the displacement along the impact axis is the result's u_history (float32 positions: ~1e-7 m of 0.1 m)
+        assert np.max(np.abs((x - x0)[:, axis] - (res["u_history"][0, k] - res["u_history"][0, 0]))) < 2e-8
+    assert np.ptp(res["u_history"][0, -1]) > 1e-7  # the wave has moved spheres: the check above is not vacuous
+    with h5py.File(tmp_path / "hex.lammps.h5md") as h5:
+        assert list(h5["particles/trajectory/box"].attrs["boundary"]) == [b"periodic", b"none", b"periodic"]

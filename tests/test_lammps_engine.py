@@ -107,7 +107,8 @@ def test_deck_has_the_contact_model_and_nothing_unrequested():
     assert re.search(r"pair_coeff\s+1 1 hertz/material 200000000000 0.0 0.29999999999999999 "
                      r"tangential linear_nohistory 0.0 0.0", deck)
     assert "fix             integrate all nve" in deck
-    assert "pair/local" not in deck and "dump" not in deck.replace("rerun", "")
+    # the only compute: the contacts the energy check reads at the first and last step; no dump
+    assert deck.count("pair/local") == 1 and "compute         ke" not in deck and "dump" not in deck.replace("rerun", "")
 
 
 def test_random_modulus_per_bead_is_refused_for_lammps():
@@ -135,3 +136,15 @@ def test_observed_run_keeps_a_short_log_and_a_single_run_the_full_one(tmp_path):
     run(replace(scene, observers=()), "lammps", workdir=tmp_path / "single")
     single = (tmp_path / "single" / "log.lammps").read_text()
     assert "chunks" not in single and single.count("Loop time") == 2  # run 0 + the one run of 100 steps
+
+
+def test_deck_boundary_follows_the_scene_periodicity():
+    from granlammps.engines.lammps.deck import boundary
+
+    p = particles_of(ChainScene.uniform(5, dt=1e-7, duration=1e-6))
+    # 3D: periodic exactly where the scene is; "m" (shrink-wrapped) elsewhere
+    assert boundary(replace(p, periodic=(False, True, False), dimension=3)) == "m p m"
+    assert boundary(replace(p, periodic=(True, False, True), dimension=3)) == "p m p"
+    # 2D: z periodic whatever the scene says (LAMMPS' 2D runs need it), x and y as given
+    assert boundary(replace(p, periodic=(True, False, False), dimension=2)) == "p m p"
+    assert boundary(replace(p, periodic=(False, True, False), dimension=2)) == "m p p"

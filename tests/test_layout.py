@@ -8,7 +8,11 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "granlammps"
 UPSTREAM = ("physics", "build", "scene", "observe")
 #: what code outside granlammps/engines may take from it: the entry point and the engine names
-PUBLIC = {"granlammps.engines": {"run", "ENGINES", "world"},
+PUBLIC = {"granlammps.engines": {"run", "ENGINES", "world", "energy_check"},
+          # every run's energy check, counted by the reproductions (also for checkpoints they reuse)
+          "granlammps.engines.energy_check": {"note", "collect", "summary", "DEFAULT_TOL", "EnergyDriftWarning"},
+          # a LAMMPS run's 3D trajectory from its dump, for the H5MD writer
+          "granlammps.engines.lammps.dumps": {"read_trajectory"},
           # the FEM's building blocks: the verification reproductions assemble meshes and bars themselves
           "granlammps.engines.fem": {"assembly", "bars", "mesh", "modes", "newmark", "q4", "qm6"},
           "granlammps.engines.lammps.runner": {"load_lammps"}}  # `granlammps info` asks LAMMPS itself

@@ -57,8 +57,9 @@ def test_deck_holds_only_the_requested_computes_and_dumps(name):
     displace = [c for c in cmds if "displace/atom" in c]
     assert bool(dumps) == ("snapshot" in kinds), dumps
     assert bool(displace) == ("snapshot" in kinds), displace
-    # per-contact forces only for force observers (contact histories, peak force) and energy (V = 2/5 F delta)
-    assert bool(pair_local) == bool(kinds & {"contact_force", "peak_force", "energy"}), pair_local
+    # per-contact forces: always (the energy check of the first and last step reads them; a compute costs
+    # nothing until it is read), once
+    assert len(pair_local) == 2, pair_local
     assert bool(ke) == ("energy" in kinds), ke
     # nothing else: every compute / dump / fix of the deck is one of the above or the integrator
     extra = [c for c in cmds if re.match(r"(compute|dump|fix|variable)\b", c)

@@ -52,7 +52,20 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     each running its share of the members at the same time (default: one group of every rank).
     solver: fem engine only: "schur" (one factorisation, Newton on the bar dofs) or "full" (refactorise
     every Newton iteration, the baseline).
+    Every run's relative energy drift |E(end) - E(0)| / E(0) is in ``result.provenance["energy_drift"]``,
+    flagged and warned about above the scene's ``energy_tol`` (:mod:`granlammps.engines.energy_check`).
     """
+    from granlammps.engines import energy_check
+
+    result = _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver,
+                       refine, hermite, law)
+    energy_check.check(result, energy_check.tolerance_of(target))
+    return result
+
+
+def _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver, refine,
+              hermite, law) -> Result:
+    """:func:`run` without the energy check."""
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
     require(law == "hertz" or engine == "chain", "law", "hertz unless engine is chain (the chain engine's option)",
             law)

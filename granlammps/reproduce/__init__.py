@@ -98,10 +98,14 @@ class Context:
         found = res is not None if self.comm is None else self.comm.bcast(res is not None if self.rank == 0 else None)
         if not found:
             return None
+        from granlammps.engines.energy_check import note
+
         if self.rank == 0:
             log_checkpoint("reused", path)
-            return res
-        return Result.load(path, strict=True)
+        else:
+            res = Result.load(path, strict=True)
+        note(res)  # its energy check counts in this reproduction's result.json
+        return res
 
 
 @dataclass
@@ -116,6 +120,8 @@ class Report:
     engine: str = "chain"
     notes: list = field(default_factory=list)
     headline: tuple = ()
+    #: the energy checks of the experiment's runs (granlammps.engines.energy_check.summary; set by run_experiment)
+    energy: dict = field(default_factory=dict)
 
 
 def register(eid: str):
@@ -179,7 +185,11 @@ def run_experiment(eid: str, mode: str = "quick", out: str | Path = "results", s
     ctx = Context(id=eid, mode=mode, seed=seed, out=folder, comm=comm, realizations=realizations,
                   group_size=group_size, progress=progress)
     t0 = time.perf_counter()
-    report = reg[eid](ctx)
+    from granlammps.engines import energy_check
+
+    with energy_check.collect() as runs:
+        report = reg[eid](ctx)
+    report.energy = energy_check.summary(runs)
     wall = time.perf_counter() - t0
     if ctx.rank == 0:
         _write(ctx, report, wall)
@@ -194,6 +204,7 @@ def _write(ctx: Context, report: Report, wall: float) -> None:
     doc = {
         "id": ctx.id, "mode": ctx.mode, "values": report.values, "thesis": report.thesis,
         "engine": report.engine, "wall_s": wall, "seed": ctx.seed, "notes": report.notes, "provenance": prov,
+        "energy": report.energy,
     }
     if report.headline:
         doc["headline"] = list(report.headline)

@@ -36,8 +36,10 @@ def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: st
     arrays = integrate(system, scene.dt, scene.steps, observers, integrator=integrator, kernel=kernel,
                        progress=progress, refine=refine, hermite=hermite, stats=stats)
     wall = time.perf_counter() - t0
+    drift = stats.pop("energy_drift")
     events = {"event_refinement": stats} if refine else {}
     prov = provenance("chain", scene.dt, scene.steps, wall, seed=scene.seed, integrator=INTEGRATORS[integrator],
+                      energy_drift=drift,
                       batch=system.shape[0], beads=system.shape[1], law=law, peaks="hermite" if hermite else "samples",
                       **events, **extra)
     return Result(engine="chain", scene=scene.name, arrays=arrays, provenance=prov, units=units(observers))

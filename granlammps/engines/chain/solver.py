@@ -67,6 +67,7 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
     u = np.zeros(system.shape)
     v = system.v0.copy()
     bar = _progress(steps, dt, progress, integrator)
+    e0 = total_energy(system, u, v)
     counters = np.zeros((system.shape[0], 3), np.int64)
     if kernel == "numba":
         _compiled(system, dt, steps, integrator, rec, u, v, bar, refine, counters)
@@ -85,9 +86,23 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
     if stats is not None:
         from granlammps.engines.chain.events import CAPPED, REDONE, SUBSTEPS
 
+        stats["energy_drift"] = relative_drift(e0, total_energy(system, u, v))
         stats.update(steps_redone=int(counters[:, REDONE].sum()), substeps=int(counters[:, SUBSTEPS].sum()),
                      steps_over_cap=int(counters[:, CAPPED].sum()))
     return rec.arrays()
+
+
+def total_energy(system: ChainSystem, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Kinetic + Hertz potential energy [J] of each chain (B,) at displacements ``u`` [m], velocities ``v`` [m/s]."""
+    forces = reference.Forces(system)
+    forces(u)
+    return 0.5 * np.sum(system.masses * v * v, axis=1) + forces.potential(u)
+
+
+def relative_drift(e0: np.ndarray, e1: np.ndarray) -> float | None:
+    """max over chains of |E1 - E0| / E0 (None when no chain has energy)."""
+    ok = e0 > 0
+    return float(np.max(np.abs(e1[ok] - e0[ok]) / e0[ok])) if np.any(ok) else None
 
 
 def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: Recorder, u, v, bar,

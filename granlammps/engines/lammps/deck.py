@@ -76,12 +76,13 @@ CONTACT_KINDS = frozenset({"contact_force", "layer_contact_force", "peak_force",
 
 
 def observable_lines(observers) -> str:
-    """Computes and dumps for exactly the requested observers (a Snapshot every k steps is a dump)."""
+    """Computes and dumps for exactly the requested observers (a Snapshot every k steps is a dump), and the
+    per-contact computes of the energy check every run gets (:mod:`granlammps.engines.energy_check`)."""
     lines = []
     kinds = {o.kind for o in observers}
-    if kinds & CONTACT_KINDS:
-        lines.append(f"compute         {CONTACTS} all pair/local dist force fx fy fz cutoff radius")
-        lines.append(f"compute         {CONTACT_IDS} all property/local patom1 patom2 cutoff radius")
+    # always: the energy check of the first and last step reads the contacts (evaluated only when read)
+    lines.append(f"compute         {CONTACTS} all pair/local dist force fx fy fz cutoff radius")
+    lines.append(f"compute         {CONTACT_IDS} all property/local patom1 patom2 cutoff radius")
     if "energy" in kinds:
         lines.append(f"compute         {KE} all ke")
     snap = O.find(observers, O.Snapshot)

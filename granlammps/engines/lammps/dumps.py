@@ -33,3 +33,32 @@ def read_histories(path: Path, p: Particles, dt: float) -> dict:
         disp.append(np.array(ts.data[col], dtype=float))
         vel.append(ts.velocities[:, p.axis].astype(float))
     return {"u_history": np.array(disp)[None], "v_history": np.array(vel)[None]}
+
+
+def read_trajectory(workdir: Path, scene, dt: float) -> dict:
+    """The 3D trajectory of a LAMMPS run of ``scene`` (steps of ``dt`` [s]) from its dump in ``workdir``
+    (a Snapshot ``Every(k)``), SI: ``step`` (T,), ``time`` (T,) [s], ``position`` (T, N, 3) [m],
+    ``velocity`` (T, N, 3) [m/s] (float32 precision, atoms by id), ``edges`` (T, 3) [m] of LAMMPS' box,
+    ``mass`` (N,) [kg], ``radius`` (N,) [m], ``periodic`` (3,) of LAMMPS' box (the scene's, and z in 2D)."""
+    import MDAnalysis as mda
+
+    from granlammps.engines.lammps.deck import DUMP_FILE, boundary
+    from granlammps.engines.lammps.particles import particles_of
+    from granlammps.errors import require
+
+    dump = Path(workdir) / DUMP_FILE
+    require(dump.is_file(), "observe.snapshot", f"an every-k snapshot of a LAMMPS run (its dump {dump} is missing)")
+    p = particles_of(scene)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(dump), topology_format="LAMMPSDUMP", format="LAMMPSDUMP", convert_units=False, dt=dt)
+    step, pos, vel, edges = [], [], [], []
+    for ts in u.trajectory:
+        step.append(int(round(ts.time / dt)))
+        pos.append(np.asarray(ts.positions, float))
+        vel.append(np.asarray(ts.velocities, float))
+        edges.append(np.asarray(ts.dimensions[:3], float))
+    step = np.asarray(step, np.int64)
+    return {"step": step, "time": step * dt, "position": np.array(pos), "velocity": np.array(vel),
+            "edges": np.array(edges), "mass": p.masses, "radius": p.radii,
+            "periodic": [flag == "p" for flag in boundary(p).split()]}

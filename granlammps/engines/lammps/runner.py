@@ -192,6 +192,15 @@ class _Observer:
         np.add.at(per_contact, lo[chain], c.force[chain])
         self.out["contact_force"][0, i] = self._sum_ranks(per_contact)[list(self.obs["contact_force"].contacts)]
 
+    def total_energy(self) -> float:
+        """Kinetic + Hertz potential energy [J] of the whole system now (collective; every rank gets it):
+        the energy check of the first and last step (:mod:`granlammps.engines.energy_check`)."""
+        v = self.velocities()
+        c = self.contacts()
+        overlap = self.p.radii[c.pairs[:, 0]] + self.p.radii[c.pairs[:, 1]] - c.dist
+        pe = self.comm.allreduce(float(0.4 * np.sum(c.force * np.maximum(overlap, 0.0))))
+        return float(0.5 * np.sum(self.masses * np.sum(v * v, axis=1))) + pe
+
     def _energy(self, i, step, v, c) -> None:
         from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
 
@@ -316,7 +325,7 @@ def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdi
             try:
                 lmp.commands_string(deck.setup)
                 version = lmp.version()
-                out = _drive(lmp, comm, p, observers, dt, steps, progress)
+                out, drift = _drive(lmp, comm, p, observers, dt, steps, progress)
             except Exception as exc:
                 _fail(exc, comm, MPI, lammps_mod, name, workdir is not None and wd / "log.lammps")
                 raise
@@ -329,7 +338,7 @@ def run_lammps(p: Particles, observers, dt: float, steps: int, name: str, workdi
 
             out.update(read_histories(wd / DUMP_FILE, p, dt))
     prov = provenance("lammps", dt, steps, wall, ranks=comm.size, seed=seed, lammps_version=version,
-                      integrator="velocity Verlet (fix nve)", deck=deck.deck_name)
+                      integrator="velocity Verlet (fix nve)", deck=deck.deck_name, energy_drift=drift)
     return Result(engine="lammps", scene=name, arrays=out, provenance=prov, units=O.units(observers))
 
 
@@ -371,6 +380,7 @@ def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:
     events = event_steps(steps, observers, dt)
     lmp.command("run 0 post no")
     observer.observe(0)
+    e0 = observer.total_energy()
     bar = _progress(steps, dt, progress, comm)
     stride = None if bar is None or bar.disable else max(1, -(-steps // BAR_UPDATES))  # a bar not shown: no chunks
     chunked = len(events) > 2 or (stride is not None and stride < steps)
@@ -391,7 +401,8 @@ def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:
                     f'progress bar) (their per-run output is not logged)"')
     if bar is not None:
         bar.close()
-    return observer.arrays()
+    e1 = observer.total_energy()
+    return observer.arrays(), (abs(e1 - e0) / e0 if e0 > 0 else None)
 
 
 #: progress bar: at most this many updates per run
