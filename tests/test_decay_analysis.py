@@ -129,3 +129,35 @@ def test_virial_sums_closed_form_on_exact_identity():
     g = np.concatenate([[0], np.cumsum(0.5 * dt * ((2 * ke - 2.5 * pe)[1:] + (2 * ke - 2.5 * pe)[:-1]))])
     s = energetics.virial_sums(t, ke, pe, g, C, dt)
     assert s["err_energy"] < 1e-12 and s["err_virial"] < 1e-12
+
+
+def test_the_shortest_window_a_fit_accepts():
+    """A fit needs > 0 on at least 2 MIN_POINTS + 2 beads of the window: one bead fewer is refused."""
+    x = (np.arange(300) - 100 + 0.5) * 0.01
+    need = 2 * decay.MIN_POINTS + 2
+    first = decay.window(x, 100).start
+    for reached, ok in ((need, True), (need - 1, False)):
+        y = np.exp(-0.5 * np.maximum(x, 0))
+        y[first + reached:] = 0.0
+        if ok:
+            assert decay.fit_decay(x, y, 100).alpha == pytest.approx(0.5, rel=1e-9)
+        else:
+            with pytest.raises(ScenarioError, match=f"at least {need} beads"):
+                decay.fit_decay(x, y, 100)
+
+
+def test_one_exponential_fit_has_no_regime_two_in_its_window():
+    # x_break = x_end: regime II covers none of the window (what the transition report's coverage reads)
+    x = (np.arange(500) - 50 + 0.5) * 0.01
+    fit = decay.fit_decay(x, 0.9 * np.exp(-0.4 * np.maximum(x, 0)), 50)
+    assert not fit.regime2 and fit.x_break == fit.x_end > fit.x_start and np.isnan(fit.x0)
+
+
+def test_no_transition_distance_when_the_tail_does_not_decay():
+    # exponential decay, then a tail that grows again (beta < 0): segmented, but no crossing distance
+    x = (np.arange(800) - 100 + 0.5) * 0.01
+    xp = np.maximum(x, 1e-3)
+    y = np.where(xp < 3.0, np.exp(-1.2 * xp), np.exp(-3.6) * (xp / 3.0) ** 0.8)
+    fit = decay.fit_decay(x, y, 100)
+    assert fit.regime2 and fit.alpha > 0 and fit.beta < 0
+    assert np.isnan(fit.x0)

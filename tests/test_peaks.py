@@ -34,3 +34,11 @@ def test_exact_maximum_when_sampled_every_step():
         peak.update(y, float(k))
     assert np.array_equal(peak.value, ys.max(axis=0))
     assert np.array_equal(peak.time, ys.argmax(axis=0).astype(float))
+
+
+def test_peak_time_is_the_first_time_the_peak_is_reached():
+    # a sphere the wave never reaches keeps time 0; a flat top keeps the time it was first reached
+    peak = RunningPeak(2, refine=False)
+    for t, y in ((0.0, (0.0, 0.0)), (1.0, (0.0, 2.0)), (2.0, (0.0, 2.0)), (3.0, (0.0, 1.0))):
+        peak.update(np.array(y), t)
+    assert list(peak.value) == [0.0, 2.0] and list(peak.time) == [0.0, 1.0]
