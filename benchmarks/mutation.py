@@ -74,6 +74,22 @@ EQUIVALENT: dict[str, str] = {
         "thermo output interval: runs have >= 1 step, so max(0, steps) = max(1, steps); thermo is only logged",
     "deck.py render_deck: observables=observable_lines(observers), thermo_every=max( 2, steps), steps=\"{steps}\",":
         "thermo output interval of a 1-step run (2 instead of 1): only the log changes",
+    "peaks.py _refine: idx = np.flatnonzero((y1 >= y0) & (y1 > y2) & (curv <= 0.0))":
+        "y1 >= y0 and y1 > y2 already give curv = (y0 - y1) + (y2 - y1) < 0: the curvature test never decides",
+    "peaks.py _refine: idx = np.flatnonzero((y1 >= y0) & (y1 > y2) & (curv < 1.0))":
+        "y1 >= y0 and y1 > y2 already give curv < 0: the curvature test never decides",
+    "peaks.py _refine: idx = np.flatnonzero((y1 >= y0) & (y1 >= y2) & (curv < 0.0))":
+        "differs only when two consecutive samples are exactly equal; then the neighbouring triple refines the "
+        "same top by its parabola instead",
+    "peaks.py _refine: idx = np.flatnonzero((y1 > y0) & (y1 > y2) & (curv < 0.0))":
+        "differs only on exactly equal consecutive samples (as above)",
+    "peaks.py __init__: self._t1 = -1.0": "overwritten by the first update before any use",
+    "peaks.py __init__: self._dt = -1.0": "a dead attribute (never read)",
+    "peaks.py _refine: if idx.size == -1:": "an early return for an empty selection: the code after it does nothing then",
+    "decay.py fit_decay: finite = alpha > 0 and beta > 0 and 0 < F01 < np.inf and 0 < F02 <= np.inf":
+        "F02 = exp(intercept of a least-squares fit of finite data) is finite",
+    "decay.py fit_decay: tiny = -1.0":
+        "differs only for a residual of exactly 0, where log(0) = -inf orders the two BICs as 1e-300 does",
 }
 
 

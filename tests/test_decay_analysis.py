@@ -161,3 +161,12 @@ def test_no_transition_distance_when_the_tail_does_not_decay():
     fit = decay.fit_decay(x, y, 100)
     assert fit.regime2 and fit.alpha > 0 and fit.beta < 0
     assert np.isnan(fit.x0)
+
+
+def test_a_point_decay_fit_covers_its_whole_window():
+    # the sq2d rays' fits are made on their own window: complete (reported as such in the values)
+    from granlammps.analysis.point_decay import fit_segments
+
+    x = np.linspace(0.1, 2.0, 60)
+    fit = fit_segments(x, np.exp(-0.7 * x))
+    assert fit.window_fraction == 1.0 and fit.complete and fit.as_dict()["complete"]
