@@ -31,10 +31,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from granlammps.errors import require
+from granlammps.errors import ScenarioError, is_real, one_of, refuse_unknown, require
 
 CONTACT_TOL = 1e-9
 """Relative tolerance on |x_i - x_j| = R_i + R_j for a pair to count as touching."""
+MAX_SPHERES = 10**6
+"""The most spheres a packing may have (checked before its arrays are allocated)."""
+LENGTHS = (1e-30, 1e30)
+"""Smallest and largest radius and coordinate magnitude (m) a packing may hold: beyond them the geometry's
+products (R^3, distances squared) leave the range of floats."""
 
 
 # --------------------------------------------------------------------------
@@ -270,6 +275,40 @@ def check(packing: Packing, expected_contacts, tol: float = CONTACT_TOL) -> Pack
     if np.any(count > expected):
         raise RuntimeError(f"{packing.lattice}: spheres with more contacts than the lattice allows")
     _check_periodic_box(packing)
+    object.__setattr__(packing, "_checked", True)
+    return packing
+
+
+def check_user_packing(packing: Packing, tol: float = CONTACT_TOL) -> Packing:
+    """Refuse (ScenarioError) a packing a user built that no generator checked (:func:`check`): sphere count
+    in [1, MAX_SPHERES], finite positions, finite radii > 0, periodic box lengths at least the largest
+    diameter, and no two spheres closer than R_i + R_j (relative ``tol``) -- a radius larger than half
+    the spacing.  A packing passes once; it is then marked checked."""
+    if getattr(packing, "_checked", False):
+        return packing
+    n = packing.n
+    require(1 <= n <= MAX_SPHERES, "packing", f"1 .. {MAX_SPHERES:.0e} spheres".replace("e+0", "e"), n)
+    x, r = packing.positions, packing.radii
+    require(packing.kinds.shape == (n,) and packing.layers.shape == (n,) and x.shape == (n, 3), "packing",
+            "positions (n, 3), radii, kinds and layers (n,) of one length n", (x.shape, packing.kinds.shape))
+    lo, hi = LENGTHS
+    require(bool(np.all(np.isfinite(x) & (np.abs(x) <= hi))), "packing.positions", f"finite, |x| <= {hi:g} m")
+    require(bool(np.all(np.isfinite(r) & (r >= lo) & (r <= hi))), "packing.radii", f"in [{lo:g}, {hi:g}] m",
+            float(np.min(r)))
+    require(bool(np.all(packing.kinds >= 0)), "packing.kinds", "sphere kinds >= 0", int(packing.kinds.min()))
+    require(bool(np.all(packing.layers >= 0)), "packing.layers", "layer indices >= 0", int(packing.layers.min()))
+    per = np.array(packing.periodic)
+    length = packing.box_length[per]
+    require(bool(np.all(np.isfinite(length) & (length >= 2 * r.max() * (1 - tol)) & (length <= hi))), "packing.box",
+            f"periodic box lengths >= the largest diameter {2 * r.max():.3g} m and <= {hi:g} m", length.tolist())
+    i, j, _, dist = near_pairs(packing, (1 + 1e-6) * 2 * r.max())
+    rsum = r[i] + r[j]
+    bad = np.flatnonzero(dist < rsum * (1 - tol))
+    if bad.size:
+        k = bad[0]
+        require(False, "packing.radii", f"at most half the spacing: spheres {i[k]} and {j[k]} overlap (distance "
+                f"{dist[k]:.6g} m < R_i + R_j = {rsum[k]:.6g} m; {bad.size} overlapping pair(s))")
+    object.__setattr__(packing, "_checked", True)
     return packing
 
 
@@ -334,8 +373,8 @@ def bcc_lattice(R: float) -> Lattice:
 
 
 def _positive(field: str, value) -> float:
-    ok = isinstance(value, (int, float, np.number)) and math.isfinite(value) and value > 0
-    require(ok, field, "a finite number > 0 (m)", value)
+    ok = is_real(value) and math.isfinite(value) and LENGTHS[0] <= value <= LENGTHS[1]
+    require(ok, field, f"a finite number > 0 (m), in [{LENGTHS[0]:g}, {LENGTHS[1]:g}]", value)
     return float(value)
 
 
@@ -346,6 +385,9 @@ def _count(field: str, value, minimum: int = 1) -> int:
 
 
 def _generate(lattice: Lattice, counts, periodic, **kw) -> Packing:
+    sites = math.prod(counts) * len(lattice.basis)  # what replicate allocates (a cell more than it keeps, at most)
+    require(sites <= MAX_SPHERES, lattice.name, f"at most {MAX_SPHERES:.0e} spheres (fewer layers or "
+            "cells)".replace("e+0", "e"), f"{sites} sites in {tuple(counts)} cells")
     return check(replicate(lattice, counts, periodic, **kw), lattice.coordination)
 
 
@@ -365,19 +407,19 @@ def square_intruder_2d(n: int, R_b: float = 5e-3, mode: str = "point", nx: int =
     if mode == "point":
         n = _count("n", n, 2)
         return _generate(lattice, (n, n, 1), (False, False, False), centre=True)
-    n, nx = _count("n", n), _count("nx", nx)
+    n, nx = _count("n", n, 2), _count("nx", nx)
     return _generate(lattice, (nx, n, 1), (True, False, False))
 
 
 def hexagonal_2d(n_layers: int, R: float = 5e-3, nx: int = 2) -> Packing:
     """2D hexagonal packing: ``n_layers`` rows along x, periodic in x (``nx`` cells of 2 rows x 2R)."""
-    R, n_layers, nx = _positive("R", R), _count("n_layers", n_layers), _count("nx", nx)
+    R, n_layers, nx = _positive("R", R), _count("n_layers", n_layers, 2), _count("nx", nx)
     return _generate(hexagonal_lattice(R), (nx, -(-n_layers // 2), 1), (True, False, False),
                      n_layers=n_layers)
 
 
 def _close_packed(name: str, stacking: str, n_layers, R, nx, ny) -> Packing:
-    R, n_layers = _positive("R", R), _count("n_layers", n_layers)
+    R, n_layers = _positive("R", R), _count("n_layers", n_layers, 2)
     nx, ny = _count("nx", nx), _count("ny", ny)
     lattice = close_packed_lattice(name, stacking, R)
     cz = -(-n_layers // len(stacking))
@@ -396,7 +438,7 @@ def hcp(n_layers: int, R: float = 5e-3, nx: int = 2, ny: int = 2) -> Packing:
 
 def bcc(n_layers: int, R: float = 5e-3, nx: int = 2, ny: int = 2) -> Packing:
     """BCC, (001) layers normal to z (a = 4R/sqrt3, spacing a/2); periodic x, y (nx, ny cells of a)."""
-    R, n_layers = _positive("R", R), _count("n_layers", n_layers)
+    R, n_layers = _positive("R", R), _count("n_layers", n_layers, 2)
     nx, ny = _count("nx", nx), _count("ny", ny)
     return _generate(bcc_lattice(R), (nx, ny, -(-n_layers // 2)), (True, True, False),
                      n_layers=n_layers)
@@ -409,12 +451,18 @@ def chain(n: int | None = None, R: float = 5e-3, radii=None) -> Packing:
     Layer index = bead index.
     """
     if radii is None:
-        n, R = _count("n", n), _positive("R", R)
+        n, R = _count("n", n, 2), _positive("R", R)
+        require(n <= MAX_SPHERES, "n", f"an integer >= 2 and <= {MAX_SPHERES:.0e}".replace("e+0", "e"), n)
         radii = np.full(n, R)
     else:
-        radii = np.asarray(radii, dtype=np.float64)
-        ok = radii.ndim == 1 and radii.size >= 1 and bool(np.all(np.isfinite(radii) & (radii > 0)))
-        require(ok, "radii", "a non-empty 1D array of finite radii > 0 (m)")
+        try:
+            radii = np.asarray(radii, dtype=np.float64)
+        except (TypeError, ValueError):
+            radii = np.zeros(0)
+        ok = radii.ndim == 1 and 2 <= radii.size <= MAX_SPHERES
+        ok = ok and bool(np.all(np.isfinite(radii) & (radii >= LENGTHS[0]) & (radii <= LENGTHS[1])))
+        require(ok, "radii", f"a 1D array of 2 .. {MAX_SPHERES:.0e} finite radii > 0 (m), in [{LENGTHS[0]:g}, "
+                f"{LENGTHS[1]:g}]".replace("e+0", "e"))
         require(n is None or n == radii.size, "n", f"equal to len(radii) = {radii.size}", n)
     n = radii.size
     positions = np.zeros((n, 3))
@@ -443,11 +491,20 @@ PACKINGS = {
 
 def make_packing(name: str, **kw) -> Packing:
     """Build the packing ``name`` (a key of :data:`PACKINGS`) with keyword parameters ``kw``."""
-    require(name in PACKINGS, "lattice", f"one of {sorted(PACKINGS)}", name)
+    one_of(name, "packing.lattice", PACKINGS)
     accepted = inspect.signature(PACKINGS[name]).parameters
-    for key in kw:
-        require(key in accepted, f"{name}.{key}", f"one of the parameters {list(accepted)}")
-    return PACKINGS[name](**kw)
+    unknown = [key for key in kw if key not in accepted]
+    if unknown:
+        refuse_unknown(f"[packing] {name}.{unknown[0]}", unknown, accepted)
+    for key, param in accepted.items():
+        require(key in kw or param.default is not inspect.Parameter.empty, f"packing.{key}",
+                f"given for a {name} packing (required)")
+    try:
+        return PACKINGS[name](**kw)
+    except ScenarioError as exc:  # name the key as a scene file's [packing] table holds it
+        if str(exc).split(":", 1)[0] in accepted:
+            raise ScenarioError(f"packing.{exc}") from None
+        raise
 
 
 def central_intruder(packing: Packing):

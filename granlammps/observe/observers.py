@@ -29,13 +29,17 @@ history of the run shares one schedule, else ``<first array>_time``
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
 
-from granlammps.errors import ScenarioError, require
+from granlammps.errors import ScenarioError, integer, one_of, refuse_unknown, require
 from granlammps.observe.triggers import Every, Trigger, from_table
+
+#: the most values one history observer may record per member (8 GB of float64), checked before a run
+MAX_RECORDED = 10**9
 
 
 @dataclass(frozen=True)
@@ -51,10 +55,15 @@ class Span:
 
 
 def _indices(values, name: str) -> tuple[int, ...]:
-    vals = tuple(np.atleast_1d(np.asarray(values)).tolist()) if np.size(values) else ()
+    try:
+        arr = np.asarray(values)
+    except (TypeError, ValueError):  # ragged nested lists
+        arr = None
+    ok = arr is not None and arr.ndim <= 1 and (arr.size == 0 or arr.dtype.kind in "iuf")
+    require(ok, f"observe.{name}", "integer indices (a list of integers)", values)
+    vals = arr.ravel().tolist()
     for v in vals:
-        if int(v) != v:
-            raise ScenarioError(f"observe.{name}: must be integer indices (got {v!r})")
+        integer(v, f"observe.{name}", allowed="integer indices")
     return tuple(int(v) for v in vals)
 
 
@@ -177,6 +186,9 @@ class PeakForce(Observer):
     arrays: ClassVar[dict[str, str]] = {"peak_force": "N", "peak_force_time": "s"}
     history: ClassVar[bool] = False
 
+    def __post_init__(self):
+        require(isinstance(self.refine, (bool, np.bool_)), "observe.peak_force.refine", "true or false", self.refine)
+
     def validate(self, span: Span) -> None:
         require(isinstance(self.trigger, Every), "observe.peak_force", "sampled by every = k steps", self.trigger)
 
@@ -213,7 +225,8 @@ class PeakContactForce(Observer):
     def __post_init__(self):
         object.__setattr__(self, "contacts", _indices(self.contacts, "peak_contact_force.contacts"))
         require(len(self.contacts) >= 1, "observe.peak_contact_force.contacts", "at least one contact index")
-        require(self.neighbour in (1, 2), "observe.peak_contact_force.neighbour", "1 or 2", self.neighbour)
+        ok = isinstance(self.neighbour, (int, np.integer)) and not isinstance(self.neighbour, bool)
+        require(ok and self.neighbour in (1, 2), "observe.peak_contact_force.neighbour", "1 or 2", self.neighbour)
 
     def validate(self, span: Span) -> None:
         require(isinstance(self.trigger, Every), "observe.peak_contact_force", "sampled by every = k steps",
@@ -270,18 +283,41 @@ _TABLE_FIELDS = {"velocity": {"particles"}, "contact_force": {"contacts"}, "laye
 def validate_all(observers, span: Span) -> tuple[Observer, ...]:
     """Check every observer against ``span``: one observer per kind, indices in range, triggers that fire,
     peak observers sampling alike.  Returns the observers as a tuple."""
+    ok = isinstance(observers, Iterable) and not isinstance(observers, (str, bytes, dict, Observer))
+    require(ok, "observe", "a tuple of Observer objects, e.g. (Energy(Every(10)),)", type(observers).__name__)
     obs = tuple(observers)
     for o in obs:
         require(isinstance(o, Observer), "observe", "Observer objects (granlammps.observe)", type(o).__name__)
+        require(isinstance(o.trigger, Trigger), f"observe.{o.kind}.trigger", "Every(k), At(times) or AtEnd()",
+                o.trigger)
     kinds = [o.kind for o in obs]
     dup = sorted({k for k in kinds if kinds.count(k) > 1})
     require(not dup, "observe", "one observer per kind", dup)
     for o in obs:
         o.validate(span)
+        _check_size(o, span)
     peaks = {o.trigger for o in obs if not o.history}
     require(len(peaks) <= 1, "observe.peak_force / observe.peak_ke / observe.peak_contact_force", "the same every = k",
             sorted(map(repr, peaks)))
     return obs
+
+
+def _width(o: Observer, span: Span) -> int:
+    """An upper bound on the values one recording of ``o`` holds per member."""
+    for attr in ("particles", "contacts", "layers", "nodes"):
+        if hasattr(o, attr):
+            return 3 * max(1, len(getattr(o, attr)))
+    return 2 * span.n_particles if o.kind in ("snapshot", "force_snapshot") else 3
+
+
+def _check_size(o: Observer, span: Span) -> None:
+    """Refuse a history that would record more than :data:`MAX_RECORDED` values per member."""
+    if not o.history:
+        return
+    samples, width = o.trigger.count(span.n_steps), _width(o, span)
+    require(samples * width <= MAX_RECORDED, f"observe.{o.kind}",
+            f"at most {MAX_RECORDED:.0e} recorded values per member; sample less often (every = k) or fewer "
+            "particles".replace("e+0", "e"), f"{samples} samples x {width} values")
 
 
 def check_supported(observers, engine: str, supported: set[str]) -> None:
@@ -326,15 +362,15 @@ def units(observers) -> dict[str, str]:
 
 def from_tables(tables: list[dict]) -> tuple[Observer, ...]:
     """Observers of a scene file's ``[[observe]]`` tables (``kind`` + fields + one trigger key)."""
+    require(isinstance(tables, (list, tuple)), "[[observe]]", "an array of tables ([[observe]] entries)",
+            type(tables).__name__)
     out = []
     for n, table in enumerate(tables):
+        require(isinstance(table, dict), f"observe[{n}]", "a table (kind = ..., its fields, one trigger key)", table)
         table = dict(table)
-        kind = table.pop("kind", None)
-        require(kind in KINDS, f"observe[{n}].kind", f"one of {sorted(KINDS)}", kind)
+        kind = one_of(table.pop("kind", None), f"observe[{n}].kind", KINDS)
         allowed = _TABLE_FIELDS.get(kind, set()) | {"every", "at_s", "at_end"}
-        unknown = set(table) - allowed
-        if unknown:
-            raise ScenarioError(f"observe[{n}] ({kind}): unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+        refuse_unknown(f"observe[{n}] ({kind})", table, allowed)
         trig = {k: table.pop(k) for k in ("every", "at_s", "at_end") if k in table}
         cls = KINDS[kind]
         kw = dict(table)
@@ -351,9 +387,8 @@ LEGACY_KEYS = {"every", "peak_every", "velocity_beads", "contact_forces", "peak_
 
 def from_legacy_table(table: dict) -> tuple[Observer, ...]:
     """Observers of the ``[observables]`` table of earlier scene files (one ``every`` for all histories)."""
-    unknown = set(table) - LEGACY_KEYS
-    if unknown:
-        raise ScenarioError(f"observables: unknown key(s) {sorted(unknown)}; allowed: {sorted(LEGACY_KEYS)}")
+    require(isinstance(table, dict), "[observables]", "a table", type(table).__name__)
+    refuse_unknown("observables", table, LEGACY_KEYS)
     every, peak = Every(table.get("every", 10)), Every(table.get("peak_every", 1))
     out = []
     if table.get("velocity_beads"):

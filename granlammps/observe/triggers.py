@@ -23,6 +23,10 @@ class Trigger:
     def check(self, n_steps: int, dt: float, field: str) -> None:
         """Refuse a trigger that cannot fire in this run (``field`` names it in the message)."""
 
+    def count(self, n_steps: int) -> int:
+        """How many recordings a run of ``n_steps`` steps makes (an upper bound, without building them)."""
+        return 1
+
 
 @dataclass(frozen=True)
 class Every(Trigger):
@@ -38,6 +42,9 @@ class Every(Trigger):
     def steps(self, n_steps: int, dt: float) -> np.ndarray:
         return np.arange(0, n_steps + 1, self.k, dtype=np.int64)
 
+    def count(self, n_steps: int) -> int:
+        return n_steps // self.k + 1
+
 
 @dataclass(frozen=True)
 class At(Trigger):
@@ -46,13 +53,22 @@ class At(Trigger):
     times: tuple[float, ...] = ()
 
     def __post_init__(self):
-        times = tuple(float(t) for t in np.atleast_1d(self.times))
+        try:
+            arr = np.atleast_1d(np.asarray(self.times))
+        except (TypeError, ValueError):  # ragged nested lists
+            arr = None
+        ok = arr is not None and arr.ndim == 1 and (arr.size == 0 or arr.dtype.kind in "iuf")
+        require(ok, "observe.at_s", "a list of times [s] (numbers)", self.times)
+        times = tuple(float(t) for t in arr)
         require(len(times) >= 1, "observe.at_s", "a list of at least one time [s]", self.times)
         require(all(np.isfinite(t) and t >= 0 for t in times), "observe.at_s", "times >= 0 s", times)
         object.__setattr__(self, "times", times)
 
     def steps(self, n_steps: int, dt: float) -> np.ndarray:
         return np.unique(np.rint(np.asarray(self.times) / dt).astype(np.int64))
+
+    def count(self, n_steps: int) -> int:
+        return len(self.times)
 
     def check(self, n_steps: int, dt: float, field: str) -> None:
         late = [t for t in self.times if t > (n_steps + 0.5) * dt]
@@ -74,7 +90,9 @@ def from_table(table: dict, field: str) -> Trigger:
     if len(given) > 1:
         raise ScenarioError(f"{field}: give one of every, at_s, at_end (got {given})")
     if "at_s" in table:
-        return At(tuple(table["at_s"]))
+        return At(table["at_s"])
+    if "at_end" in table:
+        require(isinstance(table["at_end"], bool), f"{field}.at_end", "true or false", table["at_end"])
     if table.get("at_end"):
         return AtEnd()
     return Every(table.get("every", 1))

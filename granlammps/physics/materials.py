@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from granlammps.errors import require
+from granlammps.errors import one_of, real, require
 
 
 @dataclass(frozen=True)
@@ -21,9 +21,10 @@ class Material:
     rho: float
 
     def __post_init__(self):
-        require(self.E > 0, f"{self.name}.E", "> 0 Pa", self.E)
-        require(-1.0 < self.nu < 0.5, f"{self.name}.nu", "in (-1, 0.5)", self.nu)
-        require(self.rho > 0, f"{self.name}.rho", "> 0 kg/m^3", self.rho)
+        require(isinstance(self.name, str), "material.name", "a string", self.name)
+        real(self.E, f"{self.name}.E", "a finite number > 0 Pa", low=0.0, low_open=True)
+        real(self.nu, f"{self.name}.nu", "in (-1, 0.5)", low=-1.0, high=0.5, low_open=True, high_open=True)
+        real(self.rho, f"{self.name}.rho", "a finite number > 0 kg/m^3", low=0.0, low_open=True)
 
 
 #: Mean bead of the thesis (SPEC.md §2): E0 = 200 GPa, nu0 = 0.30, rho0 = 7850.
@@ -57,8 +58,7 @@ HANDBOOK: dict[str, Material] = {
 
 def material(name: str) -> Material:
     """Look a material up by name in :data:`HANDBOOK`."""
-    require(name in HANDBOOK, "material", f"one of {sorted(HANDBOOK)}", name)
-    return HANDBOOK[name]
+    return HANDBOOK[one_of(name, "material", HANDBOOK)]
 
 
 #: The materials numbered as in Fig. 5.8 (SPEC.md §5) and its pairs "heavy light" (e.g. 21: Delrin big
@@ -70,5 +70,6 @@ FIG_5_8_PAIRS = ("21", "25", "34", "37", "41", "54", "61", "65", "67", "71")
 
 def fig_5_8_pair(code: str) -> tuple[Material, Material]:
     """(heavy, light) materials of a Fig. 5.8 pair code such as "21"."""
-    require(len(code) == 2 and all(c in "1234567" for c in code), "pair", "two digits 1..7 (heavy, light)", code)
+    ok = isinstance(code, str) and len(code) == 2 and all(c in "1234567" for c in code)
+    require(ok, "pair", "two digits 1..7 (heavy, light)", code)
     return material(FIG_5_8_MATERIALS[int(code[0])]), material(FIG_5_8_MATERIALS[int(code[1])])

@@ -27,7 +27,8 @@ benchmarks/work_precision.py (see benchmarks/README.md): on the ordered
 energy errors of ~4e-7 and ~1e-6 with RK4, ~4e-5 and ~6e-5 with velocity
 Verlet (LAMMPS); the chain engine's default bm6 with peaks read between steps
 gives ~5e-8 there (benchmarks/chain_schemes.py).  :func:`check_dt` refuses a dt above the stability
-limit and warns above the accuracy fraction.
+limit and warns above the accuracy fraction; :func:`check_steps` and :func:`timed` refuse runs of more than
+:data:`MAX_STEPS` steps before anything of that length is allocated.
 """
 from __future__ import annotations
 
@@ -37,12 +38,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from granlammps.physics import contact
-from granlammps.errors import ScenarioError
+from granlammps.errors import ScenarioError, integer, real, require
 
 #: dt / t_c of :func:`suggest_dt` and the threshold of the accuracy warning.
 SAFETY_FRACTION = 0.01
 #: omega_max dt below which velocity Verlet (the stricter of the two engines) is stable.
 VERLET_STABILITY = 2.0
+#: the most steps a run may have (checked before any array of the run is allocated).
+MAX_STEPS = 10**10
 
 
 class TimeStepWarning(UserWarning):
@@ -106,8 +109,9 @@ def max_frequency(obj) -> float:
 
 
 def stability_limit(obj) -> float:
-    """Largest stable dt [s] for both engines (velocity Verlet's 2 / omega_max)."""
-    return VERLET_STABILITY / max_frequency(obj)
+    """Largest stable dt [s] for both engines (velocity Verlet's 2 / omega_max; inf if omega_max is 0)."""
+    with np.errstate(divide="ignore"):
+        return float(np.float64(VERLET_STABILITY) / max_frequency(obj))
 
 
 def suggest_dt(obj, fraction: float = SAFETY_FRACTION, *, steps_per_contact: float | None = None,
@@ -119,22 +123,38 @@ def suggest_dt(obj, fraction: float = SAFETY_FRACTION, *, steps_per_contact: flo
     instead (t_c / n: chapter 2 uses 30); ``approach_speed`` [m/s] fixes the collision speed
     of the contact time (default: the energy bound, see :func:`contact_time`).
     """
-    if not 0 < fraction <= 1:
-        raise ScenarioError(f"time.dt_fraction: must be in (0, 1] (got {fraction!r})")
-    if steps_per_contact is not None and not steps_per_contact >= 10:
-        raise ScenarioError(f"time.steps_per_contact: must be >= 10 (got {steps_per_contact!r})")
-    if approach_speed is not None and not approach_speed > 0:
-        raise ScenarioError(f"time.approach_speed_m_per_s: must be > 0 m/s (got {approach_speed!r})")
+    real(fraction, "time.dt_fraction", "in (0, 1]", low=0.0, low_open=True, high=1.0)
+    if steps_per_contact is not None:
+        real(steps_per_contact, "time.steps_per_contact", ">= 10", low=10.0)
+    if approach_speed is not None:
+        real(approach_speed, "time.approach_speed_m_per_s", "> 0 m/s (finite)", low=0.0, low_open=True)
     tab = _table(obj)
     t_c = contact_time(tab, approach_speed)
     dt = t_c / steps_per_contact if steps_per_contact is not None else fraction * t_c
     return float(min(dt, 0.5 * stability_limit(tab)))
 
 
+def check_steps(steps, dt: float) -> int:
+    """``steps`` as an int in [1, MAX_STEPS] (``dt`` [s] only for the message), or a ScenarioError."""
+    steps = integer(steps, "time.duration_s", allowed="> 0 s (at least one step)", low=1)
+    require(steps <= MAX_STEPS, "time.duration_s", f"at most {MAX_STEPS:.0e} steps of dt = {dt:.3g} s, i.e. <= "
+            f"{MAX_STEPS * dt:.3g} s".replace("e+0", "e").replace("e+", "e"), f"{steps:.3g} steps")
+    return steps
+
+
+def _scales_finite(value: float, what: str) -> None:
+    """Refuse a scene whose ``what`` (the stability limit, the dt rule's step) is not a positive finite time."""
+    require(bool(np.isfinite(value)) and value > 0, "time.dt_s",
+            f"derived from finite time scales ({what} of this scene is {value:.3g} s: its masses, stiffnesses "
+            "or impact energy are out of the range of floats)")
+
+
 def check_dt(obj, dt: float) -> None:
     """Refuse ``dt`` above the stability limit; warn (:class:`TimeStepWarning`) above the accuracy fraction."""
     obj = _table(obj)
-    limit = stability_limit(obj)
+    with np.errstate(all="ignore"):
+        limit = stability_limit(obj)
+    _scales_finite(limit, "the stability limit 2/omega_max")
     if dt > limit:
         raise ScenarioError(
             f"time.dt_s: must be <= {limit:.3g} s, the stability limit 2/omega_max of this scene "
@@ -156,13 +176,16 @@ def timed(scene, duration: float, dt: float | None):
     above the accuracy fraction)."""
     from dataclasses import replace
 
-    if not duration > 0:
-        raise ScenarioError(f"time.duration_s: must be > 0 s (got {duration!r})")
+    real(duration, "time.duration_s", "a finite number > 0 s", low=0.0, low_open=True)
     if dt is None:
-        dt = suggest_dt(scene)
+        with np.errstate(all="ignore"):
+            dt = suggest_dt(scene)
+        _scales_finite(dt, "the dt rule's step")
     else:
-        if not dt > 0:
-            raise ScenarioError(f"time.dt_s: must be > 0 s (got {dt!r})")
+        real(dt, "time.dt_s", "a finite number > 0 s", low=0.0, low_open=True)
         check_dt(scene, dt)
-    return replace(scene, dt=dt, steps=max(1, int(round(duration / dt))))
+    n = duration / dt
+    require(n <= MAX_STEPS, "time.duration_s", f"at most {MAX_STEPS:.0e} steps of dt = {dt:.3g} s, i.e. <= "
+            f"{MAX_STEPS * dt:.3g} s".replace("e+0", "e").replace("e+", "e"), duration)
+    return replace(scene, dt=dt, steps=max(1, int(round(n))))
 

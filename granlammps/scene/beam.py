@@ -21,17 +21,20 @@ from typing import ClassVar
 
 import numpy as np
 
-from granlammps.errors import require
+from granlammps.errors import is_real, one_of, real, require
 from granlammps.observe.observers import Observer, Span, _in_range, _indices, validate_all
 from granlammps.physics.materials import EPOXY, STEEL
+from granlammps.physics.timestep import MAX_STEPS
 
 MASS_READINGS = ("on_beam", "in_channel")
 COMPONENTS = ("x", "y")
+#: the most mesh nodes a beam may have ((nx + 1)(ny + 1), checked before the mesh is built)
+MAX_NODES = 10**6
 
 
 def _positive(value, field_name: str, what: str) -> float:
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
-    require(ok and bool(np.isfinite(value)) and value > 0, field_name, f"a positive {what}", value)
+    ok = is_real(value) and bool(np.isfinite(value)) and value > 0
+    require(ok, field_name, f"a positive {what}", value)
     return float(value)
 
 
@@ -42,8 +45,7 @@ def _count(value, field_name: str, minimum: int = 1) -> int:
 
 
 def _poisson(value, field_name: str) -> float:
-    require(bool(np.isfinite(value)) and -1.0 < value < 0.5, field_name, "a Poisson ratio in (-1, 0.5)", value)
-    return float(value)
+    return real(value, field_name, "a Poisson ratio in (-1, 0.5)", low=-1.0, high=0.5, low_open=True, high_open=True)
 
 
 @dataclass(frozen=True)
@@ -60,8 +62,7 @@ class NodeDisplacement(Observer):
 
     def __post_init__(self):
         object.__setattr__(self, "nodes", _indices(self.nodes, "displacement.nodes"))
-        require(self.component in COMPONENTS, "observe.displacement.component", f"one of {COMPONENTS}",
-                self.component)
+        one_of(self.component, "observe.displacement.component", COMPONENTS)
 
     def validate(self, span: Span) -> None:
         super().validate(span)
@@ -90,11 +91,9 @@ class BeamChain:
         _poisson(self.nu, "chain.nu")
         _positive(self.rho, "chain.rho", "density [kg/m^3]")
         _positive(self.diameter, "chain.diameter", "sphere diameter [m]")
-        require(bool(np.isfinite(self.n_spheres)) and self.n_spheres > 1, "chain.n_spheres",
-                "> 1 spheres per bar", self.n_spheres)
-        require(bool(np.isfinite(self.delta0)) and self.delta0 >= 0, "chain.delta0",
-                "a precompression per contact >= 0 m", self.delta0)
-        require(self.mass in MASS_READINGS, "chain.mass", f"one of {MASS_READINGS}", self.mass)
+        real(self.n_spheres, "chain.n_spheres", "> 1 spheres per bar", low=1.0, low_open=True)
+        real(self.delta0, "chain.delta0", "a precompression per contact >= 0 m", low=0.0)
+        one_of(self.mass, "chain.mass", MASS_READINGS)
 
     @property
     def radius(self) -> float:
@@ -149,8 +148,7 @@ class BeamScene:
     name: str = "beam"
 
     def __post_init__(self):
-        require(bool(np.isfinite(self.frequency)) and self.frequency >= 0, "beam.frequency",
-                "a load frequency >= 0 Hz", self.frequency)
+        real(self.frequency, "beam.frequency", "a load frequency >= 0 Hz", low=0.0)
         _positive(self.F_max, "beam.F_max", "load amplitude [N]")
         for name in ("length", "height", "thickness"):
             _positive(getattr(self, name), f"beam.{name}", "length [m]")
@@ -159,11 +157,15 @@ class BeamScene:
         _positive(self.rho, "beam.rho", "density [kg/m^3]")
         nx = _count(self.nx, "beam.nx", 2)
         require(nx % 2 == 0, "beam.nx", "even (the load sits on a top-centre node)", nx)
-        _count(self.ny, "beam.ny")
+        ny = _count(self.ny, "beam.ny")
+        require((nx + 1) * (ny + 1) <= MAX_NODES, "beam.nx, beam.ny",
+                f"a mesh of at most {MAX_NODES:.0e} nodes, (nx + 1)(ny + 1)".replace("e+0", "e"), (nx, ny))
         _positive(self.dt, "time.dt", "time step [s]")
         _count(self.steps, "time.steps")
-        require(0 < self.beta <= 0.5, "newmark.beta", "in (0, 0.5]", self.beta)
-        require(0.5 <= self.gamma <= 1.0, "newmark.gamma", "in [0.5, 1]", self.gamma)
+        require(self.steps <= MAX_STEPS, "time.steps", f"an integer >= 1 and <= {MAX_STEPS:.0e}".replace("e+", "e"),
+                self.steps)
+        real(self.beta, "newmark.beta", "in (0, 0.5]", low=0.0, low_open=True, high=0.5)
+        real(self.gamma, "newmark.gamma", "in [0.5, 1]", low=0.5, high=1.0)
         _positive(self.tol, "newmark.tol", "relative Newton tolerance")
         if self.chain is not None:
             require(isinstance(self.chain, BeamChain), "chain", "a BeamChain or None", type(self.chain).__name__)

@@ -10,17 +10,21 @@ members whatever their number.  All quantities are SI: m, kg, s, Pa.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Iterable
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from granlammps.build.randomness import DISTRIBUTIONS, check_eps, random_factors, realization_rngs
-from granlammps.errors import ScenarioError, require
+from granlammps.errors import ScenarioError, integer, one_of, real, refuse_unknown, require
 from granlammps.observe.observers import Span, validate_all
 from granlammps.physics import contact
 from granlammps.physics.materials import STEEL, Material
+from granlammps.physics.timestep import check_steps
 
 PROPERTIES = ("mass", "E", "radius")
+#: the most beads a chain may have (its per-bead arrays are allocated only below it)
+MAX_BEADS = 10**7
 
 
 def _check(values: np.ndarray, ok: np.ndarray, name: str, allowed: str) -> None:
@@ -30,10 +34,27 @@ def _check(values: np.ndarray, ok: np.ndarray, name: str, allowed: str) -> None:
         raise ScenarioError(f"{name}: must be {allowed} (got {float(values[bad])!r} at index {bad})")
 
 
+def _floats(value, name: str) -> np.ndarray:
+    """``value`` (a number or a list of numbers) as a float array, or a ScenarioError naming ``name``."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):  # ragged nested lists, ints beyond any float
+        arr = None
+    ok = arr is not None and (arr.size == 0 or arr.dtype.kind in "iuf")
+    require(ok, name, "a number or a list of numbers", value)
+    return np.asarray(arr, dtype=float)
+
+
 def _per_bead(value, n: int, name: str) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, float), (n,)).copy() if np.ndim(value) == 0 else np.asarray(value, float)
+    arr = _floats(value, name)
+    arr = np.broadcast_to(arr, (n,)).copy() if arr.ndim == 0 else arr
     require(arr.shape == (n,), name, f"a scalar or a list of {n} values", arr.shape)
     return arr
+
+
+def bead_count(n, field: str = "chain.n_beads", minimum: int = 2) -> int:
+    """``n`` as a bead count in [minimum, MAX_BEADS], checked before any per-bead array exists."""
+    return integer(n, field, minimum, MAX_BEADS, f"an integer >= {minimum} and <= {MAX_BEADS:.0e}".replace("e+0", "e"))
 
 
 @dataclass(frozen=True)
@@ -47,8 +68,9 @@ class ChainRandomness:
     first: int = 0
 
     def __post_init__(self):
-        require(self.prop in PROPERTIES, "randomness.prop", f"one of {PROPERTIES}", self.prop)
-        require(self.dist in DISTRIBUTIONS, "randomness.dist", f"one of {DISTRIBUTIONS}", self.dist)
+        one_of(self.prop, "randomness.prop", PROPERTIES)
+        one_of(self.dist, "randomness.dist", DISTRIBUTIONS)
+        real(self.eps, "randomness.eps", "a number in [0, 1)", low=0.0, high=1.0, high_open=True)
         object.__setattr__(self, "eps", check_eps(self.eps))
         ok = isinstance(self.first, (int, np.integer)) and not isinstance(self.first, bool) and self.first >= 0
         require(ok, "randomness.first", "an integer >= 0 (index of the first random bead)", self.first)
@@ -89,9 +111,12 @@ class ChainScene:
     stiffness2: np.ndarray | None = None
 
     def __post_init__(self):
-        n = len(np.atleast_1d(self.radii))
+        radii = _floats(self.radii, "chain.radius_m")
+        require(radii.ndim <= 1, "chain.radius_m", "a list of radii (one per bead)", radii.shape)
+        n = radii.size
         require(n >= 2, "chain.n_beads", "an integer >= 2", n)
-        self.radii = _per_bead(self.radii, n, "chain.radius_m")
+        bead_count(n)
+        self.radii = _per_bead(radii, n, "chain.radius_m")
         self.masses = _per_bead(self.masses, n, "chain.mass_kg")
         self.E = _per_bead(self.E, n, "chain.E_Pa")
         self.nu = _per_bead(self.nu, n, "chain.nu")
@@ -106,28 +131,42 @@ class ChainScene:
 
     def validate(self) -> None:
         """Refuse non-physical values, naming the field and the allowed range."""
-        _check(self.radii, self.radii > 0, "chain.radius_m", "> 0 m")
-        _check(self.masses, self.masses > 0, "chain.mass_kg (or chain.density_kg_per_m3)", "> 0")
-        _check(self.E, self.E > 0, "chain.E_Pa", "> 0 Pa")
+        fin = np.isfinite
+        _check(self.radii, fin(self.radii) & (self.radii > 0), "chain.radius_m", "finite and > 0 m")
+        _check(self.masses, fin(self.masses) & (self.masses > 0), "chain.mass_kg (or chain.density_kg_per_m3)",
+               "finite and > 0")
+        _check(self.E, fin(self.E) & (self.E > 0), "chain.E_Pa", "finite and > 0 Pa")
         _check(self.nu, (self.nu > -1) & (self.nu < 0.5), "chain.nu", "in (-1, 0.5)")
-        _check(self.gaps, self.gaps >= 0, "chain.gaps_m", ">= 0 m (beads may not overlap)")
+        _check(self.gaps, fin(self.gaps) & (self.gaps >= 0), "chain.gaps_m",
+               "finite and >= 0 m (beads may not overlap; a static overlap is chain.precompression_m)")
+        if self.density is not None:
+            _check(self.density, fin(self.density) & (self.density > 0), "chain.density_kg_per_m3",
+                   "finite and > 0 kg/m^3")
         if self.stiffness is not None:
-            _check(self.stiffness, self.stiffness > 0, "chain.stiffness", "> 0 N/m^1.5")
+            _check(self.stiffness, fin(self.stiffness) & (self.stiffness > 0), "chain.stiffness",
+                   "finite and > 0 N/m^1.5")
         if self.stiffness2 is not None:
-            _check(self.stiffness2, self.stiffness2 >= 0, "chain.stiffness2", ">= 0 N/m^1.5")
-        require(self.precompression >= 0, "chain.precompression_m", ">= 0 m", self.precompression)
-        require(np.isfinite(self.impact_velocity), "chain.impact_velocity_m_per_s", "a finite number", self.impact_velocity)
-        require(self.dt > 0, "time.dt_s", "> 0 s", self.dt)
-        require(int(self.steps) == self.steps and self.steps >= 1, "time.duration_s", "> 0 s (at least one step)", self.steps)
-        self.steps = int(self.steps)
+            _check(self.stiffness2, fin(self.stiffness2) & (self.stiffness2 >= 0), "chain.stiffness2",
+                   "finite and >= 0 N/m^1.5")
+        real(self.precompression, "chain.precompression_m", "a finite number >= 0 m", low=0.0)
+        real(self.impact_velocity, "chain.impact_velocity_m_per_s", "a finite number")
+        with np.errstate(over="ignore"):
+            energy = 0.5 * self.masses[0] * np.square(np.float64(self.impact_velocity))
+        require(bool(np.isfinite(energy)), "chain.impact_velocity_m_per_s",
+                "small enough for a finite impact energy m v^2 / 2", self.impact_velocity)
+        real(self.dt, "time.dt_s", "a finite number > 0 s", low=0.0, low_open=True)
+        self.steps = check_steps(self.steps, self.dt)
         r = self.randomness
+        require(r is None or isinstance(r, ChainRandomness), "randomness", "a ChainRandomness or None",
+                type(r).__name__)
+        if self.seed is not None:
+            integer(self.seed, "seed", 0)
         if r is not None:
             require(r.first < self.n, "randomness.first", f"a bead index in [0, {self.n - 1}]", r.first)
             require(r.eps == 0 or self.seed is not None, "seed", "an integer >= 0 (random beads need a seed)")
             require(r.prop != "radius" or self.density is not None, "chain.density_kg_per_m3",
                     "given for random radius (mass = 4/3 pi R^3 rho)")
-        require(int(self.realization) == self.realization and self.realization >= 0, "realization", ">= 0",
-                self.realization)
+        integer(self.realization, "realization", 0)
         self.observers = validate_all(self.observers, self.span())
 
     # ------------------------------------------------------------------ build
@@ -136,8 +175,13 @@ class ChainScene:
                 duration: float = 1e-3, dt: float | None = None, observers=(), **kw) -> "ChainScene":
         """An ordered chain of ``n`` identical spheres; dt defaults to the one dt rule
         (:func:`granlammps.physics.timestep.suggest_dt`)."""
-        require(int(n) == n and n >= 2, "chain.n_beads", "an integer >= 2", n)
-        require(radius > 0, "chain.radius_m", "> 0 m", radius)
+        n = bead_count(n)
+        real(radius, "chain.radius_m", "a finite number > 0 m, <= 1e30 m", low=0.0, low_open=True, high=1e30)
+        require(isinstance(mat, Material), "mat", "a Material (granlammps.physics.materials)", type(mat).__name__)
+        refuse_unknown("ChainScene.uniform", kw, {f.name for f in fields(cls)} - {
+            "radii", "masses", "E", "nu", "impact_velocity", "dt", "steps", "observers", "density"})
+        require(isinstance(observers, Iterable) and not isinstance(observers, (str, bytes, dict)), "observers",
+                "a tuple of observers, e.g. (Energy(Every(10)),)", type(observers).__name__)
         mass = 4.0 / 3.0 * np.pi * radius**3 * mat.rho
         scene = cls(radii=np.full(n, radius), masses=np.full(n, mass), E=np.full(n, mat.E), nu=np.full(n, mat.nu),
                     impact_velocity=impact_velocity, dt=1.0, steps=1, observers=tuple(observers),

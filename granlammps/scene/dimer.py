@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from granlammps.errors import require
-from granlammps.scene.chain import ChainScene
+from granlammps.errors import integer, real, require
+from granlammps.scene.chain import ChainScene, bead_count
 
 #: the thesis' scan: 520 beads, first-bead velocity 5.63e-4 (non-dimensional), alpha of the all-steel crystal
 N_BEADS = 520
@@ -27,10 +27,10 @@ def dimer_scene(eps: float, alpha: float = ALPHA_STEEL, n: int = N_BEADS, v0: fl
                 duration: float = 1.0, dt: float | None = None, observers=(), name: str | None = None) -> ChainScene:
     """The chain (5.4) of ``n`` beads with mass ratio ``eps`` and stiffness ratio ``alpha``, bead 0 struck at
     ``v0``, run for ``duration`` (non-dimensional time; dt from the dt rule unless given)."""
-    require(0 < eps <= 1, "dimer.eps", "in (0, 1] (light over heavy mass)", eps)
-    require(alpha > 0, "dimer.alpha", "> 0", alpha)
-    require(int(n) == n and n >= 4, "dimer.n_beads", "an integer >= 4", n)
-    require(v0 > 0, "dimer.v0", "> 0 (non-dimensional impact velocity)", v0)
+    real(eps, "dimer.eps", "in (0, 1] (light over heavy mass)", low=0.0, low_open=True, high=1.0)
+    real(alpha, "dimer.alpha", "a finite number > 0", low=0.0, low_open=True)
+    n = bead_count(n, "dimer.n_beads", 4)
+    real(v0, "dimer.v0", "a finite number > 0 (non-dimensional impact velocity)", low=0.0, low_open=True)
     beads = np.arange(n)
     heavy = beads % 2 == 0
     scene = ChainScene(radii=np.ones(n), masses=np.where(heavy, 1.0, float(eps)), E=np.ones(n), nu=np.zeros(n),
@@ -42,5 +42,7 @@ def dimer_scene(eps: float, alpha: float = ALPHA_STEEL, n: int = N_BEADS, v0: fl
 
 def heavy_contacts(first: int, count: int = 1) -> tuple[int, ...]:
     """Indices of ``count`` heavy-heavy contacts (i, i+2) from heavy bead ``first`` on (second-neighbour index i)."""
-    require(first % 2 == 0 and first >= 0, "dimer.contact", "an even (heavy) bead index >= 0", first)
+    first = integer(first, "dimer.contact", 0, allowed="an even (heavy) bead index >= 0")
+    require(first % 2 == 0, "dimer.contact", "an even (heavy) bead index >= 0", first)
+    integer(count, "dimer.count", 1)
     return tuple(range(first, first + 2 * count, 2))

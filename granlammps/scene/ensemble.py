@@ -13,7 +13,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from granlammps.errors import require
+from granlammps.errors import integer, require
+
+#: the most members an ensemble may have (the chain engine holds them as one batch)
+MAX_REALIZATIONS = 10**6
 
 
 @dataclass(frozen=True)
@@ -25,11 +28,18 @@ class Ensemble:
     seed: int = 12345
 
     def __post_init__(self):
+        from granlammps.scene.chain import ChainScene
+        from granlammps.scene.packing import PackingScene
+
+        require(isinstance(self.scene, (ChainScene, PackingScene)), "ensemble.scene", "a ChainScene or a PackingScene",
+                type(self.scene).__name__)
         n = self.realizations
         ok = isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1
         require(ok, "ensemble.realizations", "an integer >= 1", n)
-        require(isinstance(self.seed, (int, np.integer)) and self.seed >= 0, "ensemble.seed", "an integer >= 0",
-                self.seed)
+        require(n <= MAX_REALIZATIONS, "ensemble.realizations", f"an integer >= 1 and <= {MAX_REALIZATIONS:.0e}"
+                .replace("e+0", "e"), n)
+        ok = isinstance(self.seed, (int, np.integer)) and not isinstance(self.seed, bool) and self.seed >= 0
+        require(ok, "ensemble.seed", "an integer >= 0", self.seed)
 
     @property
     def name(self) -> str:
@@ -52,8 +62,8 @@ class Ensemble:
 
     def member(self, k: int):
         """Member ``k`` as a scene of its own."""
-        require(0 <= k < self.realizations, "member", f"in [0, {self.realizations - 1}]", k)
-        return replace(self.scene, seed=int(self.seed), realization=int(k))
+        k = integer(k, "member", 0, self.realizations - 1, f"an integer in [0, {self.realizations - 1}]")
+        return replace(self.scene, seed=int(self.seed), realization=k)
 
     def members(self) -> list:
         return [self.member(k) for k in range(self.realizations)]

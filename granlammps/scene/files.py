@@ -8,19 +8,25 @@
 ``every`` / ``at_s`` / ``at_end``); the ``[observables]`` table of earlier
 files is still read (:func:`granlammps.observe.observers.from_legacy_table`).
 Keys carry their unit (``radius_m``, ``duration_s``, ``E_Pa``).
+
+Every refusal is a :class:`~granlammps.errors.ScenarioError` naming the file, the field and the allowed range:
+a key or table that is not part of the format (a misspelt ``[randomnes]`` would otherwise be ignored) is
+refused with the nearest valid name, a value of the wrong type before any arithmetic on it, malformed TOML
+with its line, a ``name`` that is no plain file name (it names the output files).
 """
 from __future__ import annotations
 
 import functools
+import re
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from granlammps.errors import ScenarioError, require
+from granlammps.errors import ScenarioError, integer, real, refuse_unknown, require
 from granlammps.observe.observers import from_legacy_table, from_tables
 from granlammps.physics.materials import material
-from granlammps.scene.chain import ChainRandomness, ChainScene, _per_bead
+from granlammps.scene.chain import ChainRandomness, ChainScene, _per_bead, bead_count
 
 _CHAIN_KEYS = {
     "n_beads", "radius_m", "material", "E_Pa", "nu", "density_kg_per_m3", "mass_kg",
@@ -33,18 +39,39 @@ _SECTIONS = {
     "time": {"duration_s", "dt_s"},
     "ensemble": {"realizations", "seed"},
 }
+#: top-level keys and tables of a chain / a packing scene file (a misspelt table would be ignored silently)
+_COMMON = {"name", "seed", "randomness", "time", "ensemble", "observe", "observables"}
+_CHAIN_FILE = _COMMON | {"chain"}
+_PACKING_FILE = _COMMON | {"packing", "impact", "materials"}
+#: a scene name becomes a file name (``<name>.<engine>.h5``): letters, digits and ``._+-``, no leading dot
+_NAME = re.compile(r"[A-Za-z0-9_+-][A-Za-z0-9_.+-]*")
+
+
+def _is_table(value) -> bool:
+    return isinstance(value, dict)
 
 
 def _table(data: dict, name: str, required: bool = True) -> dict:
     if required:
         require(name in data, f"[{name}]", "a table present in the scene file")
-    table = dict(data.get(name, {}))
+    table = data.get(name, {})
+    require(_is_table(table), f"[{name}]", "a table (a [name] header and key = value lines)", table)
     allowed = _SECTIONS.get(name)
     if allowed is not None:
-        unknown = set(table) - allowed
-        if unknown:
-            raise ScenarioError(f"{name}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
-    return table
+        refuse_unknown(name, table, allowed)
+    return dict(table)
+
+
+def _name(data: dict, default: str) -> str:
+    name = data.get("name", default)
+    ok = isinstance(name, str) and len(name) <= 200 and _NAME.fullmatch(name) is not None
+    require(ok, "name", "a file name: letters, digits and . _ + - (no leading dot, at most 200 characters)", name)
+    return name
+
+
+def _top_level(data: dict, allowed: set) -> None:
+    require(_is_table(data), "scene file", "a TOML document of tables", type(data).__name__)
+    refuse_unknown("scene file", data, allowed)
 
 
 def observers_from_dict(data: dict) -> tuple:
@@ -60,27 +87,29 @@ def observers_from_dict(data: dict) -> tuple:
 def _time(data: dict) -> tuple[float, float | None]:
     t = _table(data, "time")
     require("duration_s" in t, "time.duration_s", "given (required field, > 0 s)")
-    return float(t["duration_s"]), None if "dt_s" not in t else float(t["dt_s"])
+    duration = real(t["duration_s"], "time.duration_s", "a finite number > 0 s", low=0.0, low_open=True)
+    if "dt_s" not in t:
+        return duration, None
+    return duration, real(t["dt_s"], "time.dt_s", "a finite number > 0 s", low=0.0, low_open=True)
 
 
 def chain_scene_from_dict(data: dict) -> ChainScene:
     """Parse ``{name, seed, [chain], [randomness], [time], observers}`` into a :class:`ChainScene`."""
+    _top_level(data, _CHAIN_FILE)
     require("chain" in data, "[chain]", "a table present in the scene file")
     c = data["chain"]
-    unknown = set(c) - _CHAIN_KEYS
-    if unknown:
-        raise ScenarioError(f"chain: unknown key(s) {sorted(unknown)}; allowed: {sorted(_CHAIN_KEYS)}")
+    require(_is_table(c), "[chain]", "a table (a [chain] header and key = value lines)", c)
+    refuse_unknown("chain", c, _CHAIN_KEYS)
     for key in ("n_beads", "radius_m", "impact_velocity_m_per_s"):
         require(key in c, f"chain.{key}", "given (required field)")
     duration, dt = _time(data)
-    n = c["n_beads"]
-    require(isinstance(n, int) and n >= 2, "chain.n_beads", "an integer >= 2", n)
+    n = bead_count(c["n_beads"])
     mat = material(c["material"]) if "material" in c else None
     require(mat is not None or ("E_Pa" in c and "nu" in c), "chain.material", "given, or both chain.E_Pa and chain.nu")
     E = c.get("E_Pa", mat.E if mat else None)
     nu = c.get("nu", mat.nu if mat else None)
     radii = _per_bead(c["radius_m"], n, "chain.radius_m")
-    require(np.all(radii > 0), "chain.radius_m", "> 0 m", float(np.min(radii)))
+    require(np.all(np.isfinite(radii) & (radii > 0)), "chain.radius_m", "finite and > 0 m", float(np.min(radii)))
     rho = None
     if "mass_kg" in c:
         masses = c["mass_kg"]
@@ -88,15 +117,18 @@ def chain_scene_from_dict(data: dict) -> ChainScene:
         rho = c.get("density_kg_per_m3", mat.rho if mat else None)
         require(rho is not None, "chain.density_kg_per_m3", "given (or chain.mass_kg, or chain.material)")
         rho = _per_bead(rho, n, "chain.density_kg_per_m3")
-        require(np.all(rho > 0), "chain.density_kg_per_m3", "> 0 kg/m^3", float(np.min(rho)))
+        require(np.all(np.isfinite(rho) & (rho > 0)), "chain.density_kg_per_m3", "finite and > 0 kg/m^3",
+                float(np.min(rho)))
         masses = 4.0 / 3.0 * np.pi * radii**3 * rho
     rnd = _table(data, "randomness", required=False)
     randomness = ChainRandomness(**rnd) if rnd else None
     scene = ChainScene(
-        radii=radii, masses=masses, E=E, nu=nu, impact_velocity=float(c["impact_velocity_m_per_s"]),
+        radii=radii, masses=masses, E=E, nu=nu,
+        impact_velocity=real(c["impact_velocity_m_per_s"], "chain.impact_velocity_m_per_s", "a finite number (m/s)"),
         dt=1.0, steps=1, observers=observers_from_dict(data), gaps=c.get("gaps_m"),
-        precompression=float(c.get("precompression_m", 0.0)), name=str(data.get("name", "chain")),
-        seed=data.get("seed"), density=rho, randomness=randomness,
+        precompression=real(c.get("precompression_m", 0.0), "chain.precompression_m", "a finite number >= 0 m",
+                            low=0.0),
+        name=_name(data, "chain"), seed=data.get("seed"), density=rho, randomness=randomness,
     )
     return scene.with_duration(duration, dt)
 
@@ -110,29 +142,36 @@ def packing_scene_from_dict(data: dict):
     from granlammps.build.packings import make_packing
     from granlammps.scene.packing import Impact, MassRandomness, PackingScene
 
+    _top_level(data, _PACKING_FILE)
     pk = dict(_table(data, "packing"))
     require("lattice" in pk, "packing.lattice", "given (required field)")
     lattice = pk.pop("lattice")
     packing = make_packing(lattice, **pk)
     imp = _table(data, "impact")
     require("speed_m_per_s" in imp, "impact.speed_m_per_s", "given (required field)")
-    impact = Impact(kind=imp.get("kind", "planar"), speed=float(imp["speed_m_per_s"]),
-                    theta_deg=float(imp.get("theta_deg", 90.0)), index=int(imp.get("index", 0)))
+    impact = Impact(kind=imp.get("kind", "planar"),
+                    speed=real(imp["speed_m_per_s"], "impact.speed_m_per_s", "a finite number >= 0 m/s", low=0.0),
+                    theta_deg=real(imp.get("theta_deg", 90.0), "impact.theta_deg", "in [0, 90] degrees", low=0.0,
+                                   high=90.0),
+                    index=integer(imp.get("index", 0), "impact.index", 0))
     mats = _table(data, "materials", required=False)
     materials = (material(mats.get("big", "steel")), material(mats.get("intruder", mats.get("big", "steel"))))
     rnd = _table(data, "randomness", required=False)
     extra = set(rnd) - {"eps", "dist"}
     require(not extra, "randomness", "eps and dist only for a packing (random mass)", sorted(extra))
+    eps = real(rnd.get("eps", 0.0), "randomness.eps", "a number in [0, 1)", low=0.0, high=1.0, high_open=True)
     duration, dt = _time(data)
     return PackingScene.timed(
         packing, impact, duration=duration, dt=dt, observers=observers_from_dict(data), materials=materials,
-        randomness=MassRandomness(float(rnd.get("eps", 0.0)), rnd.get("dist", "uniform")),
-        seed=int(data.get("seed", 12345)), name=str(data.get("name", lattice)),
+        randomness=MassRandomness(eps, rnd.get("dist", "uniform")),
+        seed=integer(data.get("seed", 12345), "seed", 0), name=_name(data, lattice),
     )
 
 
 def scene_from_dict(data: dict):
     """A scene (or an ensemble, with an ``[ensemble]`` table) from a parsed scene file."""
+    require(_is_table(data), "scene file", "a TOML document of tables", type(data).__name__)
+    require("chain" in data or "packing" in data, "[chain] or [packing]", "a table present in the scene file")
     scene = packing_scene_from_dict(data) if "packing" in data else chain_scene_from_dict(data)
     if "ensemble" not in data:
         return scene
@@ -145,17 +184,32 @@ def scene_from_dict(data: dict):
 
 
 def read_toml(path: str | Path) -> dict:
-    """A TOML file as a dict; a missing or malformed file is a ScenarioError naming it."""
+    """A TOML file as a dict; a missing, unreadable or malformed file is a ScenarioError naming it (and, for
+    malformed TOML, the line and column)."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ScenarioError(f"scene file {path}: cannot be read ({exc})") from exc
+        text = path.read_bytes().decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")  # as read_text
+    except OSError as exc:
+        raise ScenarioError(f"scene file {path}: cannot be read ({exc.strerror or exc})") from exc
+    except UnicodeDecodeError as exc:
+        line = path.read_bytes()[: exc.start].count(b"\n") + 1
+        raise ScenarioError(f"scene file {path}: must be UTF-8 text (byte {exc.start}, line {line}, is not)") from exc
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        last = text.count("\n") + (not text.endswith("\n"))
+        why = str(exc).replace("(at end of document)", f"(at the end of the document, line {last})")
+        raise ScenarioError(f"scene file {path}: not valid TOML ({why})") from exc
 
 
 def load_scene(path: str | Path):
-    """A scene file: ``[chain]`` gives a ChainScene, ``[packing]`` a PackingScene, ``[ensemble]`` an Ensemble."""
-    return scene_from_dict(read_toml(path))
+    """A scene file: ``[chain]`` gives a ChainScene, ``[packing]`` a PackingScene, ``[ensemble]`` an Ensemble.
+    Every refusal names the file."""
+    data = read_toml(path)
+    try:
+        return scene_from_dict(data)
+    except ScenarioError as exc:
+        raise type(exc)(f"scene file {path}: {exc}") from exc
 
 
 @functools.lru_cache(maxsize=None)

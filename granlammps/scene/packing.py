@@ -14,10 +14,11 @@ import numpy as np
 
 from granlammps.build import impacts
 from granlammps.physics import contact
-from granlammps.errors import require
+from granlammps.errors import integer, one_of, real, require
 from granlammps.physics.materials import STEEL, Material
+from granlammps.physics.timestep import check_steps
 from granlammps.observe.observers import Span, validate_all
-from granlammps.build.packings import Packing
+from granlammps.build.packings import Packing, check_user_packing
 from granlammps.build.randomness import check_eps, densities_from_mass_factors, random_factors, realization_rngs
 
 IMPACT_KINDS = ("planar", "point", "single")
@@ -35,9 +36,10 @@ class Impact:
     index: int = 0
 
     def __post_init__(self):
-        require(self.kind in IMPACT_KINDS, "impact.kind", f"one of {IMPACT_KINDS}", self.kind)
-        require(np.isfinite(self.speed) and self.speed >= 0, "impact.speed_m_per_s", ">= 0 m/s", self.speed)
-        require(0.0 <= self.theta_deg <= 90.0, "impact.theta_deg", "in [0, 90] degrees", self.theta_deg)
+        one_of(self.kind, "impact.kind", IMPACT_KINDS)
+        real(self.speed, "impact.speed_m_per_s", "a finite number >= 0 m/s", low=0.0)
+        real(self.theta_deg, "impact.theta_deg", "in [0, 90] degrees", low=0.0, high=90.0)
+        integer(self.index, "impact.index", 0)
 
     def velocities(self, packing: Packing) -> np.ndarray:
         """(n, 3) initial velocities [m/s]."""
@@ -56,8 +58,9 @@ class MassRandomness:
     dist: str = "uniform"
 
     def __post_init__(self):
+        real(self.eps, "randomness.eps", "a number in [0, 1)", low=0.0, high=1.0, high_open=True)
         check_eps(self.eps)
-        require(self.dist in ("uniform", "normal"), "randomness.dist", "'uniform' or 'normal'", self.dist)
+        one_of(self.dist, "randomness.dist", ("uniform", "normal"))
 
     def bounds(self) -> tuple[float, float]:
         """(smallest, largest) mass factor any draw can take: 1 -/+ eps (the normal law is truncated
@@ -81,12 +84,24 @@ class PackingScene:
     name: str = "packing"
 
     def __post_init__(self):
-        require(self.dt > 0, "time.dt_s", "> 0 s", self.dt)
-        require(int(self.steps) == self.steps and self.steps >= 1, "time.duration_s", "> 0 s (at least one step)", self.steps)
-        self.steps = int(self.steps)
+        require(isinstance(self.packing, Packing), "packing", "a Packing (granlammps.build.packings)",
+                type(self.packing).__name__)
+        check_user_packing(self.packing)
+        require(isinstance(self.impact, Impact), "impact", "an Impact", type(self.impact).__name__)
+        if self.impact.kind == "single":
+            require(self.impact.index < self.packing.n, "impact.index", f"a sphere index in [0, {self.packing.n - 1}]",
+                    self.impact.index)
+        real(self.dt, "time.dt_s", "a finite number > 0 s", low=0.0, low_open=True)
+        self.steps = check_steps(self.steps, self.dt)
         n_kinds = int(self.packing.kinds.max()) + 1
+        ok = isinstance(self.materials, (tuple, list)) and all(isinstance(m, Material) for m in self.materials)
+        require(ok, "materials", "a tuple of Material (granlammps.physics.materials), one per sphere kind",
+                self.materials)
         require(len(self.materials) >= n_kinds, "materials", f"one Material per sphere kind ({n_kinds})", len(self.materials))
-        require(self.realization >= 0, "realization", ">= 0", self.realization)
+        require(isinstance(self.randomness, MassRandomness), "randomness", "a MassRandomness",
+                type(self.randomness).__name__)
+        integer(self.seed, "seed", 0)
+        integer(self.realization, "realization", 0)
         self.observers = validate_all(self.observers, self.span())
 
     def span(self) -> Span:

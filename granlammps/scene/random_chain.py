@@ -27,13 +27,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from granlammps.build.randomness import DISTRIBUTIONS, check_eps
-from granlammps.errors import require
+from granlammps.errors import integer, one_of, real, require
 from granlammps.physics import contact
 from granlammps.physics.materials import STEEL, Material
 from granlammps.observe import Energy, Every, PeakForce, PeakKE, Snapshot, Virial
 from granlammps.physics.timestep import suggest_dt
-from granlammps.scene.chain import PROPERTIES, ChainRandomness, ChainScene
-from granlammps.scene.ensemble import Ensemble
+from granlammps.scene.chain import PROPERTIES, ChainRandomness, ChainScene, bead_count
+from granlammps.scene.ensemble import MAX_REALIZATIONS, Ensemble
 from granlammps.scene.files import family_table, sizes
 
 #: Short distribution tags used in result keys such as "0.3U", "0.5N".
@@ -68,11 +68,19 @@ class RandomChain:
             val = getattr(self, name)
             ok = isinstance(val, (int, np.integer)) and not isinstance(val, bool) and val >= 1
             require(ok, f"random_chain.{name}", "an integer >= 1", val)
-        require(self.prop in PROPERTIES, "random_chain.property", f"one of {PROPERTIES}", self.prop)
-        require(self.dist in DISTRIBUTIONS, "random_chain.distribution", f"one of {DISTRIBUTIONS}", self.dist)
-        require(np.isfinite(self.impact_velocity) and self.impact_velocity > 0,
-                "random_chain.impact_velocity_m_per_s", "> 0 m/s", self.impact_velocity)
-        require(self.radius > 0, "random_chain.radius_m", "> 0 m", self.radius)
+        bead_count(self.n_ordered + self.n_random, "random_chain.n_ordered + n_random")
+        require(self.n_realizations <= MAX_REALIZATIONS, "random_chain.n_realizations",
+                f"an integer >= 1 and <= {MAX_REALIZATIONS:.0e}".replace("e+0", "e"), self.n_realizations)
+        one_of(self.prop, "random_chain.property", PROPERTIES)
+        one_of(self.dist, "random_chain.distribution", DISTRIBUTIONS)
+        real(self.impact_velocity, "random_chain.impact_velocity_m_per_s", "a finite number > 0 m/s", low=0.0,
+             low_open=True)
+        real(self.radius, "random_chain.radius_m", "a finite number > 0 m, <= 1e30 m", low=0.0, low_open=True,
+             high=1e30)
+        require(isinstance(self.material, Material), "random_chain.material", "a Material",
+                type(self.material).__name__)
+        integer(self.seed, "random_chain.seed", 0)
+        real(self.eps, "random_chain.eps", "a number in [0, 1)", low=0.0, high=1.0, high_open=True)
         object.__setattr__(self, "eps", check_eps(self.eps))
 
     # ------------------------------------------------------------ mean bead
