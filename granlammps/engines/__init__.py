@@ -57,10 +57,25 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     """
     from granlammps.engines import energy_check
 
+    _check_stable(target)
     result = _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver,
                        refine, hermite, law)
     energy_check.check(result, energy_check.tolerance_of(target))
     return result
+
+
+def _check_stable(target) -> None:
+    """Refuse a scene whose dt is above its stability limit 2/omega_max, however it was built (the scene
+    constructors' ``timed``/``with_duration`` check it too; a scene built with ``dt=`` directly is checked
+    here, before anything runs)."""
+    from granlammps.physics.timestep import stability_limit
+
+    if isinstance(target, BeamScene):
+        return
+    scenes = target.scenes if isinstance(target, Batch) else (target.scene,) if isinstance(target, Ensemble) else (target,)
+    for s in scenes:
+        limit = stability_limit(s)
+        require(s.dt <= limit, "time.dt_s", f"<= {limit:.3g} s, the stability limit 2/omega_max of this scene", s.dt)
 
 
 def _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver, refine,

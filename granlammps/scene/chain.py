@@ -109,8 +109,13 @@ class ChainScene:
     realization: int = 0
     stiffness: np.ndarray | None = None
     stiffness2: np.ndarray | None = None
+    #: relative energy drift above which a run of this scene is flagged (None: 1e-6; granlammps.engines.energy_check)
+    energy_tol: float | None = None
 
     def __post_init__(self):
+        if self.energy_tol is not None:
+            self.energy_tol = real(self.energy_tol, "time.energy_tol", "a finite number > 0 (relative energy drift)",
+                                   low=0.0, low_open=True)
         radii = _floats(self.radii, "chain.radius_m")
         require(radii.ndim <= 1, "chain.radius_m", "a list of radii (one per bead)", radii.shape)
         n = radii.size

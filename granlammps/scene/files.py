@@ -36,7 +36,7 @@ _SECTIONS = {
     "impact": {"kind", "speed_m_per_s", "theta_deg", "index"},
     "materials": {"big", "intruder"},
     "randomness": {"eps", "dist", "prop", "first"},
-    "time": {"duration_s", "dt_s"},
+    "time": {"duration_s", "dt_s", "energy_tol"},
     "ensemble": {"realizations", "seed"},
 }
 #: top-level keys and tables of a chain / a packing scene file (a misspelt table would be ignored silently)
@@ -93,6 +93,11 @@ def _time(data: dict) -> tuple[float, float | None]:
     return duration, real(t["dt_s"], "time.dt_s", "a finite number > 0 s", low=0.0, low_open=True)
 
 
+def _energy_tol(data: dict) -> float | None:
+    """``[time] energy_tol``: the relative energy drift above which the run is flagged (None: the default)."""
+    return data.get("time", {}).get("energy_tol")
+
+
 def chain_scene_from_dict(data: dict) -> ChainScene:
     """Parse ``{name, seed, [chain], [randomness], [time], observers}`` into a :class:`ChainScene`."""
     _top_level(data, _CHAIN_FILE)
@@ -129,6 +134,7 @@ def chain_scene_from_dict(data: dict) -> ChainScene:
         precompression=real(c.get("precompression_m", 0.0), "chain.precompression_m", "a finite number >= 0 m",
                             low=0.0),
         name=_name(data, "chain"), seed=data.get("seed"), density=rho, randomness=randomness,
+        energy_tol=_energy_tol(data),
     )
     return scene.with_duration(duration, dt)
 
@@ -164,7 +170,7 @@ def packing_scene_from_dict(data: dict):
     return PackingScene.timed(
         packing, impact, duration=duration, dt=dt, observers=observers_from_dict(data), materials=materials,
         randomness=MassRandomness(eps, rnd.get("dist", "uniform")),
-        seed=integer(data.get("seed", 12345), "seed", 0), name=_name(data, lattice),
+        seed=integer(data.get("seed", 12345), "seed", 0), name=_name(data, lattice), energy_tol=_energy_tol(data),
     )
 
 

@@ -82,8 +82,13 @@ class PackingScene:
     seed: int = 12345
     realization: int = 0
     name: str = "packing"
+    #: relative energy drift above which a run of this scene is flagged (None: 1e-6; granlammps.engines.energy_check)
+    energy_tol: float | None = None
 
     def __post_init__(self):
+        if self.energy_tol is not None:
+            self.energy_tol = real(self.energy_tol, "time.energy_tol", "a finite number > 0 (relative energy drift)",
+                                   low=0.0, low_open=True)
         require(isinstance(self.packing, Packing), "packing", "a Packing (granlammps.build.packings)",
                 type(self.packing).__name__)
         check_user_packing(self.packing)
