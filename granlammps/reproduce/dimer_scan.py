@@ -24,6 +24,7 @@ from granlammps.analysis.drift import energy_drift
 from granlammps.analysis.minima import local_minima, refine_minima
 from granlammps.analysis.sw_labels import label_solitary_waves
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
+from granlammps.errors import require
 from granlammps.observe import Energy, Every, ParticleVelocity, PeakContactForce
 from granlammps.physics.timestep import TimeStepWarning, suggest_dt
 from granlammps.plots import finish, new_figure, thesis_points, thesis_value
@@ -477,7 +478,11 @@ def dimer_lammps_confirm(ctx: Context) -> Report:
     eps = eps_grid(sz)
     F, _ = scan.amplitudes(eps)
     sw = solitary_waves(scan, eps, F)
-    cases = {"solitary_wave": float(sw["sw_eps"][0]), "max_decay": float(sw["max_decay_eps"][0])}
+    sw6 = sw_names(sz["alpha"], sw["sw_eps"]).get("SW6")
+    require(sw6 is not None, "dimer-lammps-confirm", "a scan grid that finds SW6 (eps ~ 0.165)", sw["sw_eps"].tolist())
+    after = [float(e) for e in sw["max_decay_eps"] if e > sw6]
+    require(bool(after), "dimer-lammps-confirm", "a scan grid with a maximum-decay case above SW6", sw6)
+    cases = {"solitary_wave": float(sw6), "max_decay": after[0]}
     pk = square_intruder_2d(sz["big_layers"], R_b=sz["R_b_m"], mode="planar", nx=2)
     layers = tuple(sz["layers"])
     scale = (pk.radii[pk.kinds == 0][0] / pk.radii[pk.kinds == 1][0]) ** 3
@@ -497,8 +502,12 @@ def dimer_lammps_confirm(ctx: Context) -> Report:
         v_c = np.asarray(chain["velocity"][0])
         peak_l, peak_c = v_l.max(axis=0), v_c.max(axis=0)
         values["eps"][name] = e
-        values["lammps_loss"][name] = float(1 - peak_l[1] / peak_l[0])
-        values["chain_loss"][name] = float(1 - peak_c[1] / peak_c[0])
+        # the deep layer's peak must lie inside the run (and before its last tenth), else the wave has not
+        # passed it and the "loss" would only say so: null, with arrived false
+        arrived = all(int(np.argmax(v[:, 1])) < 0.9 * (len(v) - 1) for v in (v_l, v_c))
+        values.setdefault("arrived", {})[name] = arrived
+        values["lammps_loss"][name] = float(1 - peak_l[1] / peak_l[0]) if arrived else None
+        values["chain_loss"][name] = float(1 - peak_c[1] / peak_c[0]) if arrived else None
         values["max_rel_diff_velocity"][name] = float(np.max(np.abs(v_l - v_c)) / np.max(np.abs(v_c)))
         values["energy_rel_drift"][name] = energy_drift(lmp)
         results[f"{name}-lammps"], results[f"{name}-chain"] = lmp, chain
