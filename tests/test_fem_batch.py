@@ -87,3 +87,20 @@ def test_sweep_batches_missing_points_and_reuses_stored_ones(tmp_path):
     alone = beam.harmonic_run(system, 70.0, 0.01, DT, 1e-8)
     from granlammps.analysis.sweeps import steady_amplitude
     assert more[1] == steady_amplitude(alone["time"], alone["dbar"])
+
+
+def test_a_batch_keeps_only_the_probe_history_in_memory():
+    # a view of each step's (n, F) displacement block kept every block alive: 14 GB per rank for the full
+    # embedded sweep; the history kept must be O(steps x F), not O(steps x n x F)
+    import tracemalloc
+
+    from granlammps.reproduce import beam
+    from granlammps.scene.files import sizes
+
+    system = beam.beam_system(sizes("beam", "quick", "beam-embedded-sweep"), 20, 2, reading="on_beam")
+    tracemalloc.start()
+    beam.harmonic_runs(system, [40.0, 45.0, 50.0, 55.0], 0.5, 2e-4, 1e-8)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    # measured 0.66 MB (2501 steps, 114 dofs, 4 columns); with the views 9.8 MB
+    assert peak < 3e6

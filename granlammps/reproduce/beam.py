@@ -165,7 +165,7 @@ def harmonic_runs(system: BeamSystem, freqs, duration: float, dt: float, tol: fl
     times, probe = [], []
     for t, d, _, _ in gen:
         times.append(t)
-        probe.append(d[system.probe])
+        probe.append(d[system.probe].copy())  # a copy: a view would keep every step's (n, F) block alive
     wall = (time.perf_counter() - t0) / len(freqs)
     times, probe = np.array(times), np.array(probe)
     out = []
