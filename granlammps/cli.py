@@ -141,7 +141,7 @@ def cmd_reproduce(args) -> int:
                             comm=comm, realizations=args.realizations, group_size=args.group_size,
                             progress=False if args.quiet else None)
     _say(f"{args.id}: wrote {folder / 'result.json'}, {folder / 'data.h5'} and figures in {folder}")
-    if _rank() == 0:
+    if _rank() == 0 and (folder / "result.json").is_file():
         import json
 
         e = json.loads((folder / "result.json").read_text()).get("energy") or {}
