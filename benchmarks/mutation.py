@@ -47,7 +47,8 @@ TARGETS = {
     "decay": ("granlammps/analysis/decay.py",
               ["tests/test_decay_analysis.py", "tests/test_decay_rates.py", "tests/test_regimes.py"]),
     "wavefront": ("granlammps/analysis/wavefront.py", ["tests/test_wavefront.py", "tests/test_plane_waves.py"]),
-    "solitary": ("granlammps/analysis/solitary.py", ["tests/test_solitary.py", "tests/test_chain_study.py"]),
+    "solitary": ("granlammps/analysis/solitary.py",
+                 ["tests/test_runlength.py", "tests/test_chain_study.py", "-k", "width or solitary or runlength or wave"]),
 }
 
 #: cosmic-ray operators kept (one meaningful mutation per site, see the module docstring)
@@ -125,10 +126,10 @@ def _command(module: str, tests: list[str]) -> str:
     """The test command of one mutant.  For the compiled chain kernels, numba's on-disk cache goes to a
     fresh folder each time: its cache checks only each function's own file, so a mutant of
     kernels_base.py would otherwise run the schemes compiled with the unmutated law inlined."""
-    cmd = f"{BIN / 'python'} -m pytest -x -q -p no:cacheprovider " + " ".join(tests)
+    cmd = shlex.join([str(BIN / "python"), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests])
     if "engines/chain/" not in module:
         return cmd
-    return f"sh -c 'd=$(mktemp -d); NUMBA_CACHE_DIR=$d {cmd}; r=$?; rm -rf $d; exit $r'"
+    return "sh -c " + shlex.quote(f"d=$(mktemp -d); NUMBA_CACHE_DIR=$d {cmd}; r=$?; rm -rf $d; exit $r")
 
 
 def _config(work: Path, name: str, module: str, tests: list[str]) -> Path:
@@ -267,7 +268,7 @@ def main(argv=None) -> int:
     out = {}
     for name in names:
         module, tests = TARGETS[name]
-        tests = [t for t in tests if (tree / t).exists()]
+        tests = [t for t in tests if not t.endswith(".py") or (tree / t).exists()]
         db = work / f"{name}.sqlite"
         if not a.report_only:
             cfg = _config(work, name, module, tests)
