@@ -86,8 +86,13 @@ def test_stability_limit_is_where_the_schemes_really_blow_up(scheme, stable, uns
     assert np.all(np.isfinite(e)) and np.max(np.abs(e - e[0])) / e[0] < 0.1
     if unstable is None:
         return
+    too_big = replace(scene, dt=unstable / omega, steps=2000)
+    with pytest.raises(ScenarioError, match=f"stability limit 2.83/omega_max of {scheme}"):
+        run(too_big, "chain", integrator=scheme)  # run() refuses it ...
+    from granlammps.engines.chain import run_chain
+
     with np.errstate(all="ignore"):
-        bad = run(replace(scene, dt=unstable / omega, steps=2000), "chain", integrator=scheme)
+        bad = run_chain(too_big, integrator=scheme)  # ... and the engine itself shows why
     eb = bad["ke"][0] + bad["pe"][0]
     assert not np.all(np.isfinite(eb)) or np.max(np.abs(eb - eb[0])) / eb[0] > 10
 

@@ -21,6 +21,8 @@ import contextlib
 import hashlib
 from pathlib import Path
 
+import numpy as np
+
 from granlammps import __version__
 from granlammps.errors import require
 from granlammps.observe.observers import time_axes, units
@@ -57,25 +59,36 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     """
     from granlammps.engines import energy_check
 
-    _check_stable(target)
+    _check_stable(target, engine, integrator)
     result = _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver,
                        refine, hermite, law)
     energy_check.check(result, energy_check.tolerance_of(target))
     return result
 
 
-def _check_stable(target) -> None:
-    """Refuse a scene whose dt is above its stability limit 2/omega_max, however it was built (the scene
-    constructors' ``timed``/``with_duration`` check it too; a scene built with ``dt=`` directly is checked
-    here, before anything runs)."""
-    from granlammps.physics.timestep import stability_limit
+#: largest stable omega_max dt of each chain scheme (harmonic stability interval on the imaginary axis):
+#: velocity Verlet 2 (LAMMPS' fix nve too), classical RK4 2 sqrt(2), bm6 3.16 (its first band edge,
+#: tests/test_numerics.py); rkn4 held to Verlet's 2 (not measured)
+STABILITY = {"verlet": 2.0, "rk4": 2.0 * 2.0**0.5, "bm6": 3.16, "rkn4": 2.0}
 
-    if isinstance(target, BeamScene):
+
+def _check_stable(target, engine: str, integrator: str | None) -> None:
+    """Refuse a scene whose dt is above the stability limit of the scheme that would run it, however the
+    scene was built (the constructors' ``timed``/``with_duration`` check Verlet's 2/omega_max; a scene
+    built with ``dt=`` directly is checked here, before anything runs)."""
+    from granlammps.engines.chain.schemes import DEFAULT
+    from granlammps.physics.timestep import max_frequency
+
+    if isinstance(target, BeamScene) or engine == "fem":
         return
+    scheme = "verlet" if engine == "lammps" else (integrator or DEFAULT)
+    bound = STABILITY.get(scheme, 2.0)
     scenes = target.scenes if isinstance(target, Batch) else (target.scene,) if isinstance(target, Ensemble) else (target,)
     for s in scenes:
-        limit = stability_limit(s)
-        require(s.dt <= limit, "time.dt_s", f"<= {limit:.3g} s, the stability limit 2/omega_max of this scene", s.dt)
+        with np.errstate(divide="ignore"):
+            limit = bound / max_frequency(s)
+        require(s.dt <= limit, "time.dt_s", f"<= {limit:.3g} s, the stability limit {bound:.3g}/omega_max of "
+                f"{scheme} on this scene", s.dt)
 
 
 def _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver, refine,
