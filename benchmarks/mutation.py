@@ -89,6 +89,8 @@ EQUIVALENT: dict[str, str] = {
     "peaks.py _refine: if idx.size == -1:": "an early return for an empty selection: the code after it does nothing then",
     "decay.py fit_decay: finite = alpha > 0 and beta > 0 and 0 < F01 < np.inf and 0 < F02 <= np.inf":
         "F02 = exp(intercept of a least-squares fit of finite data) is finite",
+    "wavefront.py leading_peaks: off = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 1, den, -1.0), 0.0).clip(-0.5, 0.5)":
+        "the inner where only guards the division; the outer where den < 0 discards every value it changes",
     "decay.py fit_decay: tiny = -1.0":
         "differs only for a residual of exactly 0, where log(0) = -inf orders the two BICs as 1e-300 does",
 }

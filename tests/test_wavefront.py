@@ -97,3 +97,24 @@ def test_chain_speed_force_scaling():
     for r in runs:
         assert r.energy_rel_drift < 1e-7 and r.momentum_rel_drift < 1e-12
     assert planar.velocity_hat(runs[1].front.speed, s.E, s.nu, R, s.rho) == pytest.approx(vf[1, 0])
+
+
+def test_front_reports_the_spread_of_its_peaks_and_is_immutable():
+    n, h, V = 40, 8.66e-3, 612.0
+    depth = np.arange(n) * h
+    t = np.arange(0, 1e-3, 5e-7)
+    amps = np.where(np.arange(n) % 2 == 0, 100.0, 110.0)  # alternate pairs 10 % apart
+    fr = front(t, _pulses(t, 2e-5 + depth / V, amps), depth)
+    # (max - min) / mean over the window 10..34: 10 / 105; measured 0.095394, 1.6e-3 off (the peaks' own
+    # 1e-4 read 10x larger in a difference of 10 %)
+    assert fr.amplitude_spread == pytest.approx(10.0 / 105.0, rel=2e-2)
+    with pytest.raises(AttributeError):
+        fr.speed = 0.0
+
+
+def test_three_samples_are_enough_for_a_peak():
+    t = np.array([0.0, 1.0, 2.0])
+    tp, fp = leading_peaks(t, np.array([[1.0], [2.0], [1.0]]))
+    assert tp[0] == 1.0 and fp[0] == 2.0  # the parabola through a symmetric triple peaks at its middle
+    with pytest.raises(ScenarioError, match="forces"):
+        leading_peaks(t[:2], np.array([[1.0], [2.0]]))
