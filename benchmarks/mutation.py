@@ -204,7 +204,7 @@ def _retry_survivors(tree: Path, env: dict, db: Path, module: str) -> None:
     source = tree / module
     original = source.read_bytes()
     for job, function, operator, occurrence in rows:
-        tests = _wide_tests(tree, module, function)
+        tests = _wide_tests(tree, module, function) or ["tests"]  # none names it: the whole default suite
         subprocess.run([BIN / "cosmic-ray", "apply", module, operator, str(occurrence)], cwd=tree, check=True,
                        capture_output=True)
         try:
