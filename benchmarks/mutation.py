@@ -192,6 +192,16 @@ def _wide_tests(tree: Path, module: str, function: str | None) -> list[str]:
     return sorted(str(p.relative_to(tree)) for p in (tree / "tests").glob("test_*.py") if pat.search(p.read_text()))
 
 
+def _module_tests(tree: Path, module: str) -> list[str]:
+    """The default-suite test files that name the module itself (``decay.``, ``from ... import decay``):
+    the wider set for a mutant in a function no test names (a helper the module's public functions use)."""
+    import re
+
+    stem = Path(module).stem
+    pat = re.compile(rf"\b{re.escape(stem)}\.|import [^\n]*\b{re.escape(stem)}\b")
+    return sorted(str(p.relative_to(tree)) for p in (tree / "tests").glob("test_*.py") if pat.search(p.read_text()))
+
+
 def _retry_survivors(tree: Path, env: dict, db: Path, module: str) -> None:
     """Run each survivor again against the test files that name its function (:func:`_wide_tests`; the
     mutant applied by ``cosmic-ray apply``, the file restored afterwards); the outcome is kept in the
@@ -204,7 +214,7 @@ def _retry_survivors(tree: Path, env: dict, db: Path, module: str) -> None:
     source = tree / module
     original = source.read_bytes()
     for job, function, operator, occurrence in rows:
-        tests = _wide_tests(tree, module, function) or ["tests"]  # none names it: the whole default suite
+        tests = _wide_tests(tree, module, function) or _module_tests(tree, module)
         subprocess.run([BIN / "cosmic-ray", "apply", module, operator, str(occurrence)], cwd=tree, check=True,
                        capture_output=True)
         try:
