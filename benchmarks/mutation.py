@@ -93,6 +93,32 @@ EQUIVALENT: dict[str, str] = {
         "the inner where only guards the division; the outer where den < 0 discards every value it changes",
     "decay.py fit_decay: tiny = -1.0":
         "differs only for a residual of exactly 0, where log(0) = -inf orders the two BICs as 1e-300 does",
+    'solitary.py summary: f_total = amplitude(res["peak_force"][ -1], w)': "a run of one chain: its member -1 is its member 0",
+    'solitary.py summary: ke, pe = energetics.time_means(res["time"], res["ke"][0], res["pe"][ -1], scene.impact_energy, t0, t1)':
+        "a run of one chain: its member -1 is its member 0",
+    'solitary.py ordered_speed: return speed(scene.positions, res["peak_force_time"][ -1], Window(n_beads // 4, 3 * n_beads // 4))':
+        "a run of one chain: its member -1 is its member 0",
+    "solitary.py summary: a_theory = contact.nesterenko_A(scene.E[0], scene.nu[ 1], scene.radii[0], scene.densities[0])":
+        "summary() and ordered_speed() are for ordered chains: every bead has the same E, nu, R, rho",
+    "solitary.py summary: a_theory = contact.nesterenko_A(scene.E[0], scene.nu[0], scene.radii[ 1], scene.densities[0])":
+        "summary() and ordered_speed() are for ordered chains: every bead has the same E, nu, R, rho",
+    "solitary.py summary: a_theory = contact.nesterenko_A(scene.E[0], scene.nu[0], scene.radii[0], scene.densities[ 1])":
+        "summary() and ordered_speed() are for ordered chains: every bead has the same E, nu, R, rho",
+    "solitary.py None: SLOWEST_SPEED = 299.0": "a longer run: the peaks in the window are the same (the run only goes on after the wave has passed)",
+    "solitary.py ordered_speed: duration=n_beads * 3 * radius / SLOWEST_SPEED, observers=(PeakForce(Every(1)),))":
+        "a longer run: the peaks in the window are the same (the run only goes on after the wave has passed)",
+}
+
+#: survivors that are not equivalent but that no test can see by design (reason kept in the report)
+UNSEEN = {
+    "solitary.py amplitude: return float(np.mean(peak_force[w.first : w.last + 0]))":
+        "one bead fewer in the mean peak force of a steady pulse: the same to ~1e-6, below any test's resolution",
+    "solitary.py amplitude: return float(np.mean(peak_force[w.first : w.last + 2]))":
+        "one bead more in the mean peak force of a steady pulse (as above)",
+    "solitary.py speed: idx = np.arange(w.first, w.last + 2)":
+        "one bead more in the speed fit of a steady pulse: the same speed to ~1e-6",
+    'solitary.py ordered_speed: return speed(scene.positions, res["peak_force_time"][0], Window(n_beads // 4, 3 * n_beads // 5))':
+        "a shorter interior window for the ordered chain's speed: a steady pulse's speed is the same over any",
 }
 
 
@@ -253,6 +279,7 @@ def _summary(name: str, module: str, rows: list[dict], wide: dict) -> dict:
     for r in surv:
         r["key"] = _key(module, r["function"], r["diff"])
         r["equivalent"] = EQUIVALENT.get(r["key"])
+        r["why_unseen"] = UNSEEN.get(r["key"])
     real = [r for r in surv if not r["equivalent"]]
     killed = outcome.count("KILLED") + len(wide_kills)
     scored = killed + len(real)

@@ -43,6 +43,11 @@ def test_ordered_chain_total_vs_contact_force_and_A(ordered):
     # the discrete chain is faster than the long-wave approximation by 1.3 % (measured A ratio 1.0131;
     # other windows: 1.0128 in crosscheck-chain, 1.016 in the demo): 0.68 -> 0.72 would give 0.957
     assert v["A_simulated"] / v["A_theory"] == pytest.approx(1.013, abs=0.004)
+    # A from the total force: lower by (F_contact / F_total)^(1/6) (measured 0.9559 of A_theory, the ratio of
+    # the two amplitudes being a property of the steady pulse)
+    assert v["A_simulated_total"] / v["A_theory"] == pytest.approx(0.956, abs=0.004)
+    assert v["A_simulated_total"] / v["A_simulated"] == pytest.approx((v["contact_force_N"] / v["F0_N"]) ** (1 / 6),
+                                                                      rel=1e-12)
 
 
 def _nesterenko_width(level: float) -> float:
