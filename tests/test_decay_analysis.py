@@ -170,3 +170,17 @@ def test_a_point_decay_fit_covers_its_whole_window():
     x = np.linspace(0.1, 2.0, 60)
     fit = fit_segments(x, np.exp(-0.7 * x))
     assert fit.window_fraction == 1.0 and fit.complete and fit.as_dict()["complete"]
+
+
+def test_fitted_curves_bead_lookup_and_ordered_mean():
+    x = (np.arange(800) - 100 + 0.5) * 0.01
+    y, _ = _two_regime(np.maximum(x, 1e-3), 1.2, 0.7, 1.0)
+    fit = decay.fit_decay(x, y, 100)
+    # the figures draw these: regime I and II as fitted (measured 5.3e-5 and 1.2e-3 off the synthetic profile;
+    # II is read at the nearest bead at or after x)
+    x1, x2 = np.array([0.5, 1.5]), np.array([3.0, 5.0])
+    np.testing.assert_allclose(fit.curve_I(x1), np.exp(-1.2 * x1), rtol=5e-4)
+    np.testing.assert_allclose(fit.curve_II(x2), y[np.searchsorted(x, x2)], rtol=1.2e-2)
+    assert decay.bead_at(x, x[123] + 1e-4) == 123 and decay.bead_at(x, float("nan")) == -1
+    # the ordered beads skip .. n - skip/2: 20 .. 89 of 100 (a profile equal to its index averages 54.5)
+    assert decay.ordered_mean(np.arange(150.0), 100) == pytest.approx(54.5)
