@@ -229,7 +229,8 @@ def _module_tests(tree: Path, module: str) -> list[str]:
 
 
 def _retry_survivors(tree: Path, env: dict, db: Path, module: str) -> None:
-    """Run each survivor again against the test files that name its function (:func:`_wide_tests`; the
+    """Run each survivor again against the test files that name its function or use its module
+    (:func:`_wide_tests`, :func:`_module_tests`; the
     mutant applied by ``cosmic-ray apply``, the file restored afterwards); the outcome is kept in the
     session's ``wide`` table."""
     con = sqlite3.connect(db)
@@ -240,7 +241,7 @@ def _retry_survivors(tree: Path, env: dict, db: Path, module: str) -> None:
     source = tree / module
     original = source.read_bytes()
     for job, function, operator, occurrence in rows:
-        tests = _wide_tests(tree, module, function) or _module_tests(tree, module)
+        tests = sorted(set(_wide_tests(tree, module, function)) | set(_module_tests(tree, module)))
         subprocess.run([BIN / "cosmic-ray", "apply", module, operator, str(occurrence)], cwd=tree, check=True,
                        capture_output=True)
         try:
