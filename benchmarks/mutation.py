@@ -84,6 +84,7 @@ EQUIVALENT: dict[str, str] = {
         "same top by its parabola instead",
     "peaks.py _refine: idx = np.flatnonzero((y1 > y0) & (y1 > y2) & (curv < 0.0))":
         "differs only on exactly equal consecutive samples (as above)",
+    "kernels_base.py exact_force: d = d if d >= 0.0 else 0.0": "at d = 0 both branches give 0",
     "peaks.py __init__: self._t1 = -1.0": "overwritten by the first update before any use",
     "peaks.py __init__: self._dt = -1.0": "a dead attribute (never read)",
     "peaks.py _refine: if idx.size == -1:": "an early return for an empty selection: the code after it does nothing then",
@@ -112,13 +113,13 @@ EQUIVALENT: dict[str, str] = {
 #: survivors that are not equivalent but that no test can see by design (reason kept in the report)
 UNSEEN = {
     "solitary.py amplitude: return float(np.mean(peak_force[w.first : w.last + 0]))":
-        "one bead fewer in the mean peak force of a steady pulse: the same to ~1e-6, below any test's resolution",
+        "one bead fewer in the mean peak force of a steady pulse: its peaks are equal along the window (not measured how closely)",
     "solitary.py amplitude: return float(np.mean(peak_force[w.first : w.last + 2]))":
         "one bead more in the mean peak force of a steady pulse (as above)",
     "solitary.py speed: idx = np.arange(w.first, w.last + 2)":
-        "one bead more in the speed fit of a steady pulse: the same speed to ~1e-6",
+        "one bead more in the speed fit of a steady pulse (as above)",
     'solitary.py ordered_speed: return speed(scene.positions, res["peak_force_time"][0], Window(n_beads // 4, 3 * n_beads // 5))':
-        "a shorter interior window for the ordered chain's speed: a steady pulse's speed is the same over any",
+        "a shorter interior window for the ordered chain's speed: a steady pulse has the same speed over any",
 }
 
 
