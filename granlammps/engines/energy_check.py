@@ -17,6 +17,8 @@ import contextlib
 import contextvars
 import warnings
 
+import numpy as np
+
 #: relative energy drift above which a run is flagged (a scene's ``energy_tol`` overrides it)
 DEFAULT_TOL = 1e-6
 _RUNS: contextvars.ContextVar = contextvars.ContextVar("granlammps_energy_runs", default=None)
@@ -24,6 +26,14 @@ _RUNS: contextvars.ContextVar = contextvars.ContextVar("granlammps_energy_runs",
 
 class EnergyDriftWarning(UserWarning):
     """A run's relative energy drift is above its scene's ``energy_tol``."""
+
+
+def relative_drift(e0, e1) -> float | None:
+    """max over runs of |E1 - E0| / E0 for energies ``e0``, ``e1`` [J] (scalars or per-chain arrays); None
+    when no run has energy."""
+    e0, e1 = np.atleast_1d(np.asarray(e0, float)), np.atleast_1d(np.asarray(e1, float))
+    ok = e0 > 0
+    return float(np.max(np.abs(e1[ok] - e0[ok]) / e0[ok])) if np.any(ok) else None
 
 
 def tolerance_of(target) -> float:

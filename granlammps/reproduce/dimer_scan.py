@@ -14,6 +14,7 @@ a heavy-heavy contact force is (u_i - u_{i+2})^(3/2) with u in R1.
 """
 from __future__ import annotations
 
+import functools
 import time
 import warnings
 
@@ -179,9 +180,15 @@ def sw_names(alpha: float, sw_eps) -> dict:
     """{SWk: eps} of the solitary waves found at ``alpha``, named after the asymptotic roots
     (:func:`granlammps.analysis.sw_labels.label_solitary_waves`; roots on a 100-point log scan of
     eps in [0.002, 0.6], enough to separate the roots down to SW1 at every alpha of the map)."""
+    return label_solitary_waves(sw_eps, _asymptotic_roots(float(alpha)))
+
+
+@functools.lru_cache(maxsize=None)
+def _asymptotic_roots(alpha: float) -> tuple:
+    """The asymptotic roots :func:`sw_names` names against (computed once per alpha: ~10 s each)."""
     from granlammps.theory.dimer_asymptotic import solitary_eps
 
-    return label_solitary_waves(sw_eps, solitary_eps(alpha, (0.002, 0.6), 100))
+    return tuple(solitary_eps(alpha, (0.002, 0.6), 100))
 
 
 def _thesis_eps_lines(ax, named: dict, eps: np.ndarray, suffix: str = ""):

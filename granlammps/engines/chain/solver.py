@@ -86,6 +86,8 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
     if stats is not None:
         from granlammps.engines.chain.events import CAPPED, REDONE, SUBSTEPS
 
+        from granlammps.engines.energy_check import relative_drift
+
         stats["energy_drift"] = relative_drift(e0, total_energy(system, u, v))
         stats.update(steps_redone=int(counters[:, REDONE].sum()), substeps=int(counters[:, SUBSTEPS].sum()),
                      steps_over_cap=int(counters[:, CAPPED].sum()))
@@ -97,12 +99,6 @@ def total_energy(system: ChainSystem, u: np.ndarray, v: np.ndarray) -> np.ndarra
     forces = reference.Forces(system)
     forces(u)
     return 0.5 * np.sum(system.masses * v * v, axis=1) + forces.potential(u)
-
-
-def relative_drift(e0: np.ndarray, e1: np.ndarray) -> float | None:
-    """max over chains of |E1 - E0| / E0 (None when no chain has energy)."""
-    ok = e0 > 0
-    return float(np.max(np.abs(e1[ok] - e0[ok]) / e0[ok])) if np.any(ok) else None
 
 
 def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: Recorder, u, v, bar,

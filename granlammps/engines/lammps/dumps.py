@@ -17,17 +17,20 @@ from granlammps.engines.lammps.deck import DISPLACEMENT
 from granlammps.engines.lammps.particles import Particles
 
 
-def read_histories(path: Path, p: Particles, dt: float) -> dict:
-    """``u_history`` [m] and ``v_history`` [m/s] along the propagation axis, (1, T, N)."""
+def _universe(path, dt: float, **kw):
+    """A LAMMPS dump opened by MDAnalysis as written (SI, no unit conversion), frames ``dt`` [s] apart."""
     import MDAnalysis as mda
 
-    col = f"c_{DISPLACEMENT}[{p.axis + 1}]"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        u = mda.Universe(
-            str(path), topology_format="LAMMPSDUMP", format="LAMMPSDUMP",
-            additional_columns=[col], convert_units=False, dt=dt,
-        )
+        return mda.Universe(str(path), topology_format="LAMMPSDUMP", format="LAMMPSDUMP", convert_units=False,
+                            dt=dt, **kw)
+
+
+def read_histories(path: Path, p: Particles, dt: float) -> dict:
+    """``u_history`` [m] and ``v_history`` [m/s] along the propagation axis, (1, T, N)."""
+    col = f"c_{DISPLACEMENT}[{p.axis + 1}]"
+    u = _universe(path, dt, additional_columns=[col])
     disp, vel = [], []
     for ts in u.trajectory:
         disp.append(np.array(ts.data[col], dtype=float))
@@ -40,8 +43,6 @@ def read_trajectory(workdir: Path, scene, dt: float) -> dict:
     (a Snapshot ``Every(k)``), SI: ``step`` (T,), ``time`` (T,) [s], ``position`` (T, N, 3) [m],
     ``velocity`` (T, N, 3) [m/s] (float32 precision, atoms by id), ``edges`` (T, 3) [m] of LAMMPS' box,
     ``mass`` (N,) [kg], ``radius`` (N,) [m], ``periodic`` (3,) of LAMMPS' box (the scene's, and z in 2D)."""
-    import MDAnalysis as mda
-
     from granlammps.engines.lammps.deck import DUMP_FILE, boundary
     from granlammps.engines.lammps.particles import particles_of
     from granlammps.errors import require
@@ -49,9 +50,7 @@ def read_trajectory(workdir: Path, scene, dt: float) -> dict:
     dump = Path(workdir) / DUMP_FILE
     require(dump.is_file(), "observe.snapshot", f"an every-k snapshot of a LAMMPS run (its dump {dump} is missing)")
     p = particles_of(scene)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        u = mda.Universe(str(dump), topology_format="LAMMPSDUMP", format="LAMMPSDUMP", convert_units=False, dt=dt)
+    u = _universe(dump, dt)
     step, pos, vel, edges = [], [], [], []
     for ts in u.trajectory:
         step.append(int(round(ts.time / dt)))

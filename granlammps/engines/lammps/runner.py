@@ -27,6 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from granlammps.engines.energy_check import relative_drift
 from granlammps.errors import LammpsUnavailableError, ScenarioError
 from granlammps.engines.lammps.deck import (CONTACT_IDS, CONTACT_KINDS, CONTACTS, DISPLACEMENT, DUMP_FILE,
                                             FORCE_DUMP_FILE, KE, render_deck, write_inputs)
@@ -196,17 +197,18 @@ class _Observer:
         """Kinetic + Hertz potential energy [J] of the whole system now (collective; every rank gets it):
         the energy check of the first and last step (:mod:`granlammps.engines.energy_check`)."""
         v = self.velocities()
-        c = self.contacts()
+        return float(0.5 * np.sum(self.masses * np.sum(v * v, axis=1))) + self._potential(self.contacts())
+
+    def _potential(self, c: Contacts) -> float:
+        """Hertz potential energy (2/5) F delta [J] summed over every rank's contacts ``c`` (collective)."""
         overlap = self.p.radii[c.pairs[:, 0]] + self.p.radii[c.pairs[:, 1]] - c.dist
-        pe = self.comm.allreduce(float(0.4 * np.sum(c.force * np.maximum(overlap, 0.0))))
-        return float(0.5 * np.sum(self.masses * np.sum(v * v, axis=1))) + pe
+        return self.comm.allreduce(float(0.4 * np.sum(c.force * np.maximum(overlap, 0.0))))
 
     def _energy(self, i, step, v, c) -> None:
         from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
 
         self.out["ke"][0, i] = self.lmp.numpy.extract_compute(KE, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
-        overlap = self.p.radii[c.pairs[:, 0]] + self.p.radii[c.pairs[:, 1]] - c.dist
-        self.out["pe"][0, i] = self.comm.allreduce(float(0.4 * np.sum(c.force * np.maximum(overlap, 0.0))))
+        self.out["pe"][0, i] = self._potential(c)
 
     def _snapshot(self, i, step, v, c) -> None:
         """Displacement (``compute displace/atom``, unwrapped) and velocity along the axis, every atom."""
@@ -402,7 +404,7 @@ def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:
     if bar is not None:
         bar.close()
     e1 = observer.total_energy()
-    return observer.arrays(), (abs(e1 - e0) / e0 if e0 > 0 else None)
+    return observer.arrays(), relative_drift(e0, e1)
 
 
 #: progress bar: at most this many updates per run
