@@ -1,5 +1,8 @@
 """Cost of a beam-sweep point: single Newmark runs vs the frequencies stepped as one batch (issue 12).
 
+Solver "schur" throughout (the reference; since the "bars" solver became the sweeps' default its costs
+are measured by benchmarks/fem_bar_newton.py).
+
     python benchmarks/fem_sweep_cost.py [--steps 2000] [--out benchmarks/out]
 
 Case: the ``beam-embedded-sweep`` full-size system (SPEC.md §6: 100 x 6 epoxy beam, 1386 free dofs, the
@@ -46,7 +49,7 @@ ITERATIONS_WHOLE_RUN = 2.16                              # Newton iterations per
 
 def single(system, freq, steps, dt, tol):
     t0 = time.perf_counter()
-    res = beam.harmonic_run(system, freq, steps * dt, dt, tol)
+    res = beam.harmonic_run(system, freq, steps * dt, dt, tol, solver="schur")
     return time.perf_counter() - t0, res
 
 
@@ -66,7 +69,7 @@ def main(argv=None) -> int:
     stats = {}
     for size, freqs in BATCHES.items():
         t0 = time.perf_counter()
-        runs = beam.harmonic_runs(system, freqs, args.steps * dt, dt, tol, stats=stats)
+        runs = beam.harmonic_runs(system, freqs, args.steps * dt, dt, tol, stats=stats, solver="schur")
         batches[size] = (time.perf_counter() - t0, dict(zip(freqs, runs)))
         load.append(os.getloadavg()[0])
     for f in SINGLES[2:]:

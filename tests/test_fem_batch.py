@@ -1,6 +1,6 @@
-"""The batched Newmark integrator (engines/fem/newmark.py ``newmark_batch``) against single runs.
+"""The batched Newmark integrator (engines/fem/newmark.py ``newmark_batch``, solver "schur") against single runs.
 
-Each column of a batch must be its own single :func:`newmark` run: the same displacements, velocities
+(Solver "bars", the batch's default: tests/test_fem_bar_newton.py.)  Each column of a batch must be its own single :func:`newmark` run: the same displacements, velocities
 and Newton iteration counts.  Measured: bit-identical (largest difference 0.0) on the 10 x 2 and
 20 x 2 beams with and without the chain, with precompression, and on the full 100 x 6 beam with the
 chain (1000 steps, 3 frequencies); so the tests ask for exact equality.
@@ -32,7 +32,8 @@ def test_batch_columns_are_the_single_runs_bit_for_bit(reading, delta, tol):
     system = _system(reading, delta)
     stats = {}
     batch = [(d.copy(), v.copy()) for _, d, v, _ in newmark.newmark_batch(
-        system.stiffness, system.mass, system.bars, _loads(system, FREQS), DT, STEPS, tol=tol, stats=stats)]
+        system.stiffness, system.mass, system.bars, _loads(system, FREQS), DT, STEPS, tol=tol, stats=stats,
+        solver="schur")]
     assert len(batch) == STEPS + 1 and stats["steps"] == STEPS
     for j, f in enumerate(FREQS):
         one = {}

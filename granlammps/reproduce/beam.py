@@ -123,32 +123,34 @@ def linearised_modes(system: BeamSystem, count: int = 1) -> np.ndarray:
     return modes.natural_frequencies(k, system.mass, count)
 
 
-def harmonic_run(system: BeamSystem, freq: float, duration: float, dt: float, tol: float = 1e-3) -> Result:
+def harmonic_run(system: BeamSystem, freq: float, duration: float, dt: float, tol: float = 1e-3,
+                 solver: str = "bars") -> Result:
     """Newmark run of ``system`` from rest under ``F_max sin(2 pi freq t)`` for ``duration`` [s] at ``dt``
     [s]: a Result with ``time`` (T,) [s], ``displacement`` (T,) [m] (u_y of the top centre) and
-    ``dbar`` (T,) (normalised)."""
+    ``dbar`` (T,) (normalised).  ``solver``: :func:`~granlammps.engines.fem.newmark.newmark`'s."""
     require(bool(np.isfinite(freq)) and freq > 0, "freq", "a positive frequency [Hz]", freq)
     steps = int(round(duration / dt))
     omega = 2.0 * np.pi * freq
     t0 = time.perf_counter()
     gen = newmark.newmark(system.stiffness, system.mass, system.bars,
-                          lambda t: system.load * np.sin(omega * t), dt, steps, tol=tol)
+                          lambda t: system.load * np.sin(omega * t), dt, steps, tol=tol, solver=solver)
     out = np.array([(t, d[system.probe]) for t, d, _, _ in gen])
     wall = time.perf_counter() - t0
     arrays = {"time": out[:, 0], "displacement": out[:, 1], "dbar": out[:, 1] / system.d_ref}
     return Result(engine="fem", scene=f"beam-{freq:g}Hz", arrays=arrays,
-                  provenance=provenance("fem", dt, steps, wall, freq_hz=freq, system=system.key),
+                  provenance=provenance("fem", dt, steps, wall, freq_hz=freq, system=system.key, solver=solver),
                   units={"time": "s", "displacement": "m", "dbar": "1"})
 
 
 def harmonic_runs(system: BeamSystem, freqs, duration: float, dt: float, tol: float = 1e-3,
-                  stats: dict | None = None) -> list:
+                  stats: dict | None = None, solver: str = "bars") -> list:
     """:func:`harmonic_run` at each of ``freqs`` [Hz], the runs stepped together as the columns of one
-    :func:`~granlammps.engines.fem.newmark.newmark_batch` (one multi-right-hand-side solve per Newton
-    iteration instead of one solve per run; each run's arrays are its single run's bit for bit,
-    tests/test_fem_batch.py).  Results in the order of ``freqs``, each as :func:`harmonic_run` gives
+    :func:`~granlammps.engines.fem.newmark.newmark_batch` (with "bars", the default, one multi-right-hand-side
+    solve per step for all runs, then each run's Newton in bar space; each run's arrays are its single run's
+    bit for bit, tests/test_fem_bar_newton.py, and the "schur" path's to ~4e-13).  Results in the order of ``freqs``, each as :func:`harmonic_run` gives
     (same arrays, units and provenance fields), ``wall_s`` the batch's wall time split evenly.  ``stats``:
-    a dict, if given, gets the batch's Newton counts (:func:`~granlammps.engines.fem.newmark.newmark_batch`)."""
+    a dict, if given, gets the batch's Newton counts (:func:`~granlammps.engines.fem.newmark.newmark_batch`);
+    ``solver``: newmark_batch's ("bars" or "schur")."""
     freqs = [float(f) for f in np.asarray(freqs, dtype=float).ravel()]
     require(len(freqs) >= 1, "freqs", "at least one frequency [Hz]", len(freqs))
     for f in freqs:
@@ -161,7 +163,8 @@ def harmonic_runs(system: BeamSystem, freqs, duration: float, dt: float, tol: fl
         return column * np.array([np.sin(w * t) for w in omegas])[None, :]   # harmonic_run's, column by column
 
     t0 = time.perf_counter()
-    gen = newmark.newmark_batch(system.stiffness, system.mass, system.bars, loads, dt, steps, tol=tol, stats=stats)
+    gen = newmark.newmark_batch(system.stiffness, system.mass, system.bars, loads, dt, steps, tol=tol, stats=stats,
+                                solver=solver)
     times, probe = [], []
     for t, d, _, _ in gen:
         times.append(t)
@@ -173,7 +176,8 @@ def harmonic_runs(system: BeamSystem, freqs, duration: float, dt: float, tol: fl
         disp = np.ascontiguousarray(probe[:, j])
         arrays = {"time": times.copy(), "displacement": disp, "dbar": disp / system.d_ref}
         out.append(Result(engine="fem", scene=f"beam-{freq:g}Hz", arrays=arrays,
-                          provenance=provenance("fem", dt, steps, wall, freq_hz=freq, system=system.key),
+                          provenance=provenance("fem", dt, steps, wall, freq_hz=freq, system=system.key,
+                                                solver=solver),
                           units={"time": "s", "displacement": "m", "dbar": "1"}))
     return out
 

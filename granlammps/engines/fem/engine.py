@@ -120,7 +120,7 @@ class _Recorder:
 
 
 def run_fem(scene: BeamScene, *, solver: str = "schur", **extra) -> Result:
-    """Run ``scene`` with Newmark-Newton (``solver`` "schur" or "full", see
+    """Run ``scene`` with Newmark-Newton (``solver`` "schur", "full" or "bars", see
     :mod:`granlammps.engines.fem.newmark`); ``extra`` goes into the provenance."""
     _check_scene(scene)
     check_supported(scene.observers, "fem", SUPPORTED)

@@ -35,14 +35,29 @@ Solvers (``solver=``):
   solve and one (n, n_bars) product per iteration instead of a sparse LU
   (benchmarks/fem_step_cost.py).  Without bars it is one solve per step.
 
-Many load histories at once (:func:`newmark_batch`, solver "schur" only): F runs of one system (a
+* ``"bars"``: Newton in bar space (:mod:`~granlammps.engines.fem.bar_newton`): the same factorisation,
+  ``z = A^{-1} b`` ONE sparse solve per step (not per iteration), then Newton on the n_bars-dimensional
+  system ``s + G F(s) = C^T z + s0`` with ``x = z - B w`` formed once per step and the stopping test on
+  the whole ``x`` evaluated in bar space (a thin QR of ``A^{-1}`` on the bar dofs), compiled (numba)
+  column by column.  The iterates are the "schur"/"full" iterates up to round-off: on the 100 x 6
+  beam with the chain at 47.5 Hz (tol 1e-8, 2000 steps) the whole displacement history differs from
+  "schur" by 3.4e-13 of its largest value with the same 4034 Newton iterations, the 16 columns of a
+  44-51.5 Hz batch have the same counts and amplitudes to 4.3e-13 (benchmarks/fem_bar_newton.py).  A
+  chain at rest, precompressed or not, stays exactly at rest (nodal forces cancel exactly).
+  :func:`newmark` with "bars" is :func:`newmark_batch` with one column.
+
+Many load histories at once (:func:`newmark_batch`, solver "bars" (default) or "schur"): F runs of one system (a
 frequency sweep's points) as the F columns of (n, F) states.  Per Newton iteration one
 multi-right-hand-side solve with the one factorisation serves the columns still iterating; each
 column keeps its own active bars, small Cholesky solve and stopping test, and each operation on a
 column is the single run's, so every column is its :func:`newmark` run bit for bit
 (tests/test_fem_batch.py).  On the 100 x 6 beam with the chain a point of a 16-frequency batch costs
 1/2.4 of a single run, of a 4-frequency batch 1/1.8 (benchmarks/fem_sweep_cost.py, 2000 steps): the
-solve is shared, the per-column ``B u`` product and small Cholesky solve are not.
+solve is shared, the per-column ``B u`` product and small Cholesky solve are not.  With "bars" a point
+of a 16-frequency batch costs 1/3.4-1/3.8 of a single "schur" run and 1/1.5-1/1.6 of a "schur" batch
+point (CPU time, 2000 steps, two runs of benchmarks/fem_bar_newton.py on a shared 2-core machine): per
+step and column about 0.13 ms of compiled Newton, 0.05 ms of sparse solve and 0.02 ms of NumPy
+updates.  Its columns are single "bars" runs bit for bit (tests/test_fem_bar_newton.py).
 
 Note: the criterion is relative to the whole displacement, so on a problem
 whose rigid motion dwarfs the deformation (a struck free chain) it is coarse.
@@ -59,6 +74,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from granlammps.engines.fem.bar_newton import BarSpace, _NotConverged
 from granlammps.errors import ScenarioError, require
 
 
@@ -110,7 +126,8 @@ def _initial(value, n: int, field: str) -> np.ndarray:
     return out
 
 
-SOLVERS = ("schur", "full")
+SOLVERS = ("schur", "full", "bars")
+BATCH_SOLVERS = ("bars", "schur")
 
 
 def newmark(stiffness, mass, bars=None, load=None, dt: float = 1e-4, steps: int | None = None, *,
@@ -125,8 +142,9 @@ def newmark(stiffness, mass, bars=None, load=None, dt: float = 1e-4, steps: int 
     default), ``a0`` from equilibrium ``M a0 = f(0) - K_lin d0 - f_bar(d0)``.  Newmark ``beta`` in
     (0, 0.5], ``gamma`` in [0.5, 1]; Newton stops at ``||d_{j+1} - d_j|| / ||d_j|| < tol`` and raises
     :class:`~granlammps.errors.ScenarioError` naming the step after ``max_iter`` iterations.
-    ``solver``: "schur" (one factorisation, Newton on the bar dofs) or "full" (refactorise every
-    iteration), see the module docstring.  ``stats``: a dict, if given, kept up to date with
+    ``solver``: "schur" (one factorisation, Newton on the bar dofs), "full" (refactorise every
+    iteration) or "bars" (one solve per step, Newton in bar space: :func:`newmark_batch` with one
+    column, :mod:`~granlammps.engines.fem.bar_newton`), see the module docstring.  ``stats``: a dict, if given, kept up to date with
     ``solver``, ``steps`` and ``iterations`` (Newton iterations so far, summed over steps).
     Inputs are checked when this is called (not at the first ``next``).  Each yielded array is new
     (the generator never changes one it has yielded).
@@ -138,6 +156,8 @@ def newmark(stiffness, mass, bars=None, load=None, dt: float = 1e-4, steps: int 
     require(stats is None or isinstance(stats, dict), "stats", "a dict or None", type(stats).__name__)
     n = mass.size
     d, v = _initial(d0, n, "d0"), _initial(v0, n, "v0")
+    if solver == "bars":
+        return _one_column(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, stats)
     stats = {} if stats is None else stats
     stats.update(solver=solver, steps=0, iterations=0)
     m_eff = mass / (beta * dt * dt)
@@ -261,13 +281,14 @@ def _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, new
 
 def newmark_batch(stiffness, mass, bars=None, loads=None, dt: float = 1e-4, steps: int | None = None, *,
                   d0=None, v0=None, beta: float = 0.25, gamma: float = 0.5, tol: float = 1e-3,
-                  max_iter: int = 50, solver: str = "schur", stats: dict | None = None):
+                  max_iter: int = 50, solver: str = "bars", stats: dict | None = None):
     """Generator of ``(t, D, V, A)`` [s, m, m/s, m/s^2], each of D, V, A (n, F): ``F`` independent runs of
     :func:`newmark` (same system, one load history per column) stepped together.
 
     ``loads``: ``f(t)`` -> (n, F) [N], column j the load of run j (required: it fixes F, read at t = 0);
     ``d0``, ``v0``: (n,) or (n, F) [m, m/s] (zero by default).  The other arguments are :func:`newmark`'s;
-    ``solver`` must be "schur" (the one factorisation of ``A = K_lin + M / (beta dt^2)`` is shared by the
+    ``solver``: "bars" (default: one sparse solve per step for all columns, then each column's Newton in
+    bar space, compiled, :mod:`~granlammps.engines.fem.bar_newton`) or "schur" (the one factorisation of ``A = K_lin + M / (beta dt^2)`` is shared by the
     columns; "full" would refactorise per column and gains nothing).  Per step the columns' sparse solves
     are one multi-right-hand-side solve with that factorisation; each column's small Schur system (its
     own active bars) and its Newton stopping test are its own, and a column that has converged stops
@@ -281,7 +302,7 @@ def newmark_batch(stiffness, mass, bars=None, loads=None, dt: float = 1e-4, step
     k, mass = _checked_inputs(stiffness, mass, bars, dt, beta, gamma, tol, max_iter)
     require(steps is None or (isinstance(steps, Integral) and not isinstance(steps, bool) and steps >= 0),
             "steps", "an integer >= 0 or None", steps)
-    require(solver == "schur", "solver", "'schur' (the only solver of newmark_batch)", solver)
+    require(solver in BATCH_SOLVERS, "solver", f"one of {BATCH_SOLVERS} (newmark_batch's solvers)", solver)
     require(callable(loads), "loads", "a function of t returning (n, F) forces [N]", type(loads).__name__)
     require(stats is None or isinstance(stats, dict), "stats", "a dict or None", type(stats).__name__)
     n = mass.size
@@ -292,6 +313,9 @@ def newmark_batch(stiffness, mass, bars=None, loads=None, dt: float = 1e-4, step
     stats = {} if stats is None else stats
     stats.update(solver=solver, steps=0, iterations=np.zeros(columns, dtype=np.int64))
     m_eff = mass / (beta * dt * dt)
+    if solver == "bars":
+        return _bars_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, max_iter,
+                           BarSpace(k, m_eff, bars), stats)
     newton = _SchurBatch(_SchurNewton(k, m_eff, bars, d[:, 0]))
     return _batch_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, max_iter, newton, stats)
 
@@ -430,3 +454,62 @@ def _converged(delta: np.ndarray, x_old: np.ndarray, tol: float) -> bool:
     """:func:`_steps`' stopping test on one column: ``||delta|| == 0`` or ``||delta|| < tol ||x_old||``."""
     size, ref = np.linalg.norm(delta), np.linalg.norm(x_old)
     return bool(size == 0.0 or size < tol * ref)
+
+
+def _initial_accelerations(k, mass, bars, f0, d):
+    """``a0`` (n, F) [m/s^2] from ``M a0 = f(0) - K_lin d0 - f_bar(d0)``, column by column as :func:`newmark`."""
+    a = np.empty(d.shape, order="F")
+    for j in range(d.shape[1]):
+        f_bar = bars.internal_force(d[:, j]) if bars is not None else 0.0
+        a[:, j] = (f0[:, j] - (k @ d[:, j] + f_bar)) / mass
+    return a
+
+
+def _bars_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, max_iter, newton, stats):
+    """The generator behind :func:`newmark_batch` with solver "bars": per step one sparse solve for all
+    columns, then every column's Newton in bar space (:meth:`BarSpace.solve`, compiled)."""
+    a = _initial_accelerations(k, mass, bars, f0, d)
+    t, step = 0.0, 0
+    yield t, d, v, a
+    while steps is None or step < steps:
+        step += 1
+        t = step * dt
+        history = d + dt * v + (0.5 - beta) * dt * dt * a
+        newton.start(external(t), history)
+        try:
+            x, its = newton.solve(d + dt * v + 0.5 * dt * dt * a, tol, max_iter)
+        except _NotConverged as err:
+            raise ScenarioError(f"newmark: Newton did not converge in max_iter = {max_iter} iterations at "
+                                f"step {step} (t = {t:.6g} s), column {err.column} (of {d.shape[1]}); last "
+                                f"||dd||/||d|| = {err.ratio:.3g} (tol {tol:g}): reduce dt or raise max_iter") from None
+        stats["steps"] = step
+        stats["iterations"] += its
+        a_new = (x - history) / (beta * dt * dt)
+        v = v + dt * ((1.0 - gamma) * a + gamma * a_new)
+        d, a = x, a_new
+        yield t, d, v, a
+
+
+def _one_column(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, stats):
+    """:func:`newmark` with solver "bars": :func:`newmark_batch` with one column, its column yielded."""
+    n = mass.size
+    zero = np.zeros(n)
+    force = (lambda t: zero) if load is None else load
+
+    def loads(t):
+        f = np.asarray(force(t), dtype=float)
+        require(f.shape == (n,), "load", f"a function of t returning ({n},) forces [N]", f.shape)
+        return f[:, None]
+
+    inner = {}
+    gen = newmark_batch(k, mass, bars, loads, dt, steps, d0=d, v0=v, beta=beta, gamma=gamma, tol=tol,
+                        max_iter=max_iter, solver="bars", stats=inner)
+    stats = {} if stats is None else stats
+    stats.update(solver="bars", steps=0, iterations=0)
+
+    def run():
+        for t, dd, vv, aa in gen:
+            stats["steps"], stats["iterations"] = inner["steps"], int(inner["iterations"][0])
+            yield t, dd[:, 0].copy(), vv[:, 0].copy(), aa[:, 0].copy()
+
+    return run()
