@@ -4,9 +4,10 @@
 
 One problem, three engines, one run: a steel chain (R = 5 mm, struck at
 1 m/s, 1000 beads), ordered and with uniform random mass eps = 0.5.  Errors
-are against a reference: SciPy's DOP853 at rtol = 1e-12 (checked against
-rtol = 1e-11) on the ordered chain; RK4 at a fine dt on the random chain,
-where DOP853 is too slow and too inexact to serve.  Quantities: peak total
+are against a reference, on both chains the chain engine's best scheme at a fine
+dt (bm6 with contact-event refinement), cross-checked by a second scheme at the
+same dt (rk4 with refinement; SciPy's DOP853 at rtol = 1e-12, the ordered chain's
+reference before session 6, is reported beside it).  Quantities: peak total
 force of the leading pulse at beads N/4, N/2, 3N/4 (max error over the
 three), arrival time of the leading pulse at bead N-10, max relative energy
 drift.  The wall time of one run is what the engine needs for it.  See
@@ -37,7 +38,7 @@ LADDERS = {
               "chain_bm6_refine": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7],
               "chain_verlet": [8e-7, 4e-7, 2e-7, 1e-7],
               "dop853": [1e-3, 1e-4, 1e-5, 1e-7, 1e-9], "dop853_random": [1e-3, 1e-4, 1e-5, 1e-6],
-              "random_ref_dt": 3.125e-8, "sampling_k": [1, 2, 4, 8, 16, 32, 64]},
+              "random_ref_dt": 3.125e-8, "ordered_ref_dt": 5e-8, "sampling_k": [1, 2, 4, 8, 16, 32, 64]},
     "full": {"chain_rk4": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7, 6.25e-8],
              "chain_rk4_refine": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7, 6.25e-8],
              "chain_bm6": [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7, 1.25e-7],
@@ -46,9 +47,10 @@ LADDERS = {
              "lammps_verlet": [8e-7, 4e-7, 2e-7, 1e-7, 5e-8, 2.5e-8],
              "dop853": [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
              "dop853_random": [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8], "random_ref_dt": 1.5625e-8,
+             "ordered_ref_dt": 1.25e-8,
              "sampling_k": [1, 2, 4, 8, 16, 32, 64, 128]},
 }
-REF_RTOL, CHECK_RTOL = 1e-12, 1e-11
+REF_RTOL = 1e-12  # DOP853's tightest run, compared with the reference
 #: the chain engine's runs: (name, scheme, contact-event refinement)
 CHAIN_RUNS = (("chain_rk4", "rk4", False), ("chain_verlet", "verlet", False), ("chain_rk4_refine", "rk4", True),
               ("chain_bm6", "bm6", False), ("chain_bm6_refine", "bm6", True))
@@ -108,20 +110,30 @@ def timed(fn, *args, quick_s=3.0, repeats=3):
 def run_problem(eps, ladder, outdir, log):
     scene, duration, probes, far = E.problem(N_BEADS, eps)
     if eps == 0:
-        log(f"[eps={eps}] reference DOP853 rtol={REF_RTOL:g} ...")
-        ref_wall, ref, ref_nfev = E.run_dop853(scene, duration, probes, far, REF_RTOL)
-        _, check, _ = E.run_dop853(scene, duration, probes, far, CHECK_RTOL)
-        reference = {"method": "DOP853", "rtol": REF_RTOL, "wall_s": ref_wall, "nfev": ref_nfev, "check": f"rtol {CHECK_RTOL:g}"}
+        # the reference: the best scheme at a fine dt (bm6 with contact-event refinement), cross-checked by a
+        # second scheme at the same dt (rk4 with refinement); DOP853 at rtol 1e-12 (the reference until
+        # session 6) is reported beside them: it is good only to ~5e-9
+        dt_ref = ladder["ordered_ref_dt"]
+        log(f"[eps={eps}] reference chain bm6+refine dt={dt_ref:g} ...")
+        ref_wall, ref, _ = E.run_chain(scene, duration, probes, far, dt_ref, "numba", "bm6", True)
+        _, check, _ = E.run_chain(scene, duration, probes, far, dt_ref, "numba", "rk4", True)
+        _, dop, dop_nfev = E.run_dop853(scene, duration, probes, far, REF_RTOL)
+        reference = {"method": "chain bm6 + refine", "dt": dt_ref, "wall_s": ref_wall,
+                     "check": f"rk4 + refine at dt {dt_ref:g}",
+                     f"dop853_rtol_{REF_RTOL:g}_difference": errors(dop, ref), "dop853_nfev": dop_nfev}
         tolerances = ladder["dop853"]
     else:
         # DOP853 is no usable reference here: the random chain's many contact onsets make it
         # slow (2.5e6 evaluations at rtol 1e-10, 50 s) and its energy drift (2.6e-6 at 1e-10) is
-        # worse than RK4's at 1.25e-7; the reference is RK4 at a fine dt, checked at twice that dt
+        # worse than the chain's.  The reference is the best scheme at a fine dt, bm6 with contact-event
+        # refinement, cross-checked by a second one, rk4 with refinement, at the same dt (plain RK4, the
+        # reference until session 6, differed from its own check by 6e-6: it could not resolve 1e-6)
         dt_ref = ladder["random_ref_dt"]
-        log(f"[eps={eps}] reference chain RK4 dt={dt_ref:g} ...")
-        ref_wall, ref, _ = E.run_chain(scene, duration, probes, far, dt_ref)
-        _, check, _ = E.run_chain(scene, duration, probes, far, 2 * dt_ref)
-        reference = {"method": "chain RK4", "dt": dt_ref, "wall_s": ref_wall, "check": f"dt {2 * dt_ref:g}"}
+        log(f"[eps={eps}] reference chain bm6+refine dt={dt_ref:g} ...")
+        ref_wall, ref, _ = E.run_chain(scene, duration, probes, far, dt_ref, "numba", "bm6", True)
+        _, check, _ = E.run_chain(scene, duration, probes, far, dt_ref, "numba", "rk4", True)
+        reference = {"method": "chain bm6 + refine", "dt": dt_ref, "wall_s": ref_wall,
+                     "check": f"rk4 + refine at dt {dt_ref:g}"}
         tolerances = ladder["dop853_random"]
     ref_acc = errors(check, ref)
     engines = {name: [] for name, _, _ in CHAIN_RUNS}

@@ -62,6 +62,17 @@ def test_compiled_and_numpy_paths_agree_bit_for_bit(integrator, nonlocal_, preco
     assert out["velocity"].shape == (3, 1000 // 7 + 1, 3) and np.array_equal(out["time"], np.arange(0, 1001, 7) * DT)
 
 
+@pytest.mark.parametrize("integrator", ["rk4", "bm6"])
+@pytest.mark.parametrize("n", [2, 3, 4, 5])
+def test_short_chains_agree_bit_for_bit(integrator, n):
+    # chains of fewer than 4 beads take their own assembly loop in the compiled kernel (kernels_base)
+    nonlocal_ = n >= 3
+    obs = (ParticleVelocity(Every(5), particles=tuple(range(n))), ContactForce(Every(5), contacts=(0, n - 2)),
+           Energy(Every(5)), PeakForce(Every(1)))
+    out = _both(_batch(nonlocal_, False, n=n), 400, obs, integrator)
+    assert np.max(out["peak_force"]) > 1.0
+
+
 @pytest.mark.parametrize("integrator", ["rk4", "verlet"])
 def test_each_observer_records_at_its_own_trigger_bit_for_bit(integrator):
     # two Every(k) schedules, At and AtEnd: copies (in the kernel) and reductions (in NumPy) at their own steps

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from granlammps.engines.chain.kernels_base import exact_force, njit
+from granlammps.engines.chain.kernels_base import NO_RC, exact_force, njit
 
 #: kinds of refined peak: total force on a bead, kinetic energy of a bead, force of a contact (c, c+1), (c, c+2)
 TOTAL, KE, CONTACT, CONTACT2 = 0, 1, 2, 3
@@ -34,7 +34,7 @@ _GOLDEN = 40
 _INVPHI = 0.6180339887498949
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def quintic(y0, p0, q0, y1, p1, q1, H, t):
     """The quintic Hermite interpolant on [0, H] at t*H, from values y, first p and second q derivatives at both ends."""
     t2 = t * t
@@ -50,7 +50,7 @@ def quintic(y0, p0, q0, y1, p1, q1, H, t):
     return y0 * h0 + H * p0 * h1 + H * H * q0 * h2 + y1 * g0 + H * p1 * g1 + H * H * q1 * g2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def cubic(y0, p0, y1, p1, H, t):
     """The cubic Hermite interpolant on [0, H] at t*H, from values and first derivatives at both ends."""
     t2 = t * t
@@ -59,7 +59,7 @@ def cubic(y0, p0, y1, p1, H, t):
         + (t3 - t2) * H * p1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def _contact_force(c, o, P, t, s0, s1, H, ru, rv, ra):
     """Force [N] of contact (c, c + o) at fraction t of the interval between ring slots s0 and s1
     (Hertz law: from the interpolated overlap; exact law: the axial force of the interpolated du)."""
@@ -72,7 +72,7 @@ def _contact_force(c, o, P, t, s0, s1, H, ru, rv, ra):
     return math.sqrt(d) * d * kc if d > 0.0 else 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def _exact_contact_force(c, o, P, t, s0, s1, H, ru, rv, ra):
     """:func:`_contact_force` under the exact-geometry law: the axial force of the interpolated du."""
     k, k2, G = P[0], P[3], P[8]
@@ -83,7 +83,7 @@ def _exact_contact_force(c, o, P, t, s0, s1, H, ru, rv, ra):
     return exact_force(du, k2[c], G[3, c], G[4, c], G[5, c])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def value(what, i, t, s0, s1, H, ru, rv, ra, P, m):
     """The interpolated quantity ``what`` of bead or contact i at fraction t between slots s0 and s1."""
     has2 = P[2]
@@ -108,7 +108,7 @@ def value(what, i, t, s0, s1, H, ru, rv, ra, P, m):
     return total
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def maximise(what, i, s0, s1, H, ru, rv, ra, P, m):
     """(max value, its fraction t in [0, 1]) of ``what`` over the interval between slots s0 and s1."""
     best, tb = -1.0, 0.0
@@ -138,7 +138,7 @@ def maximise(what, i, s0, s1, H, ru, rv, ra, P, m):
     return best, tb
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def _refine(what, q, c, sp, sm, sc, rstep, dt, ru, rv, ra, P, m, peak, peak_t):
     """Refine a sampled local maximum at slot sm of bead or contact c over the intervals (sp, sm) and
     (sm, sc); raise its running peak peak[q] (and peak_t[q])."""
@@ -150,7 +150,14 @@ def _refine(what, q, c, sp, sm, sc, rstep, dt, ru, rv, ra, P, m, peak, peak_t):
             peak_t[q] = rstep[s0] * dt + t * H
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
+def _copy_row(src, dst):
+    """dst[:] = src (one vectorised loop)."""
+    for j in range(src.shape[0]):
+        dst[j] = src[j]
+
+
+@njit(cache=True, nogil=True, **NO_RC)
 def sample(step, dt, ub, vb, ab, P, m, ring, rstep, count, rtot, tot, do_force, peak_f, peak_t,
            do_ke, peak_ke, ke_t, do_pc, pc_idx, pc_second, rpc, fsrc, peak_c, peak_ct):
     """Keep this peak sample of one chain in its ring of three and refine the local maxima at the previous one.
@@ -162,14 +169,14 @@ def sample(step, dt, ub, vb, ab, P, m, ring, rstep, count, rtot, tot, do_force, 
     s = c % 3
     ru, rv, ra = ring[0], ring[1], ring[2]
     n = ub.shape[0]
-    for j in range(n):
-        ru[s, j] = ub[j]
-        rv[s, j] = vb[j]
-        ra[s, j] = ab[j]
-    rstep[s] = step
+    # this sample's rows, one copy loop each: a loop storing to several arrays needs pairwise run-time
+    # overlap checks, and past LLVM's limit (8) it is not vectorised (the fused copy ran ~2x slower)
+    _copy_row(ub, ru[s])
+    _copy_row(vb, rv[s])
+    _copy_row(ab, ra[s])
     if do_force:
-        for j in range(n):
-            rtot[s, j] = tot[j]
+        _copy_row(tot, rtot[s])
+    rstep[s] = step
     if do_pc:
         for q in range(pc_idx.shape[0]):
             rpc[s, q] = fsrc[pc_idx[q]]
@@ -177,15 +184,19 @@ def sample(step, dt, ub, vb, ab, P, m, ring, rstep, count, rtot, tot, do_force, 
     if c < 2:
         return
     sp, sm = (c - 2) % 3, (c - 1) % 3
+    # the local-maximum tests on row views, as one branch per bead (& of the three comparisons, the same
+    # truth value as their ``and``): bead j's refinement changes only its own peak, so the order is kept
     if do_force:
+        tp, tm, tc = rtot[sp], rtot[sm], rtot[s]
         for j in range(n):
-            y = rtot[sm, j]
-            if y > rtot[sp, j] and y >= rtot[s, j] and y >= 0.5 * peak_f[j]:
+            y = tm[j]
+            if (y > tp[j]) & (y >= tc[j]) & (y >= 0.5 * peak_f[j]):
                 _refine(TOTAL, j, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_f, peak_t)
     if do_ke:
+        vp, vm, vc = rv[sp], rv[sm], rv[s]
         for j in range(n):
-            e_p, e_m, e_c = rv[sp, j] * rv[sp, j], rv[sm, j] * rv[sm, j], rv[s, j] * rv[s, j]
-            if e_m > e_p and e_m >= e_c and 0.5 * m[j] * e_m >= 0.5 * peak_ke[j]:
+            e_p, e_m, e_c = vp[j] * vp[j], vm[j] * vm[j], vc[j] * vc[j]
+            if (e_m > e_p) & (e_m >= e_c) & (0.5 * m[j] * e_m >= 0.5 * peak_ke[j]):
                 _refine(KE, j, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_ke, ke_t)
     if do_pc:
         what = CONTACT2 if pc_second else CONTACT

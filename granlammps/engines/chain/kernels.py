@@ -22,7 +22,8 @@ copies of the state that the in-kernel observers ask for at that step —
 velocities of chosen beads, forces of chosen contacts, snapshots of u and v
 — into their output arrays (:class:`~granlammps.engines.chain.recorder.KernelPlan`).
 A sample then costs what copying its numbers costs.  Reductions (energy,
-momentum, virial) stay in NumPy, at their own steps, between kernel calls.
+momentum, virial, force maps) are recorded there too, bit-identical to
+NumPy's sums (:mod:`~granlammps.engines.chain.reductions`).
 """
 from __future__ import annotations
 
@@ -31,17 +32,38 @@ import math
 import numpy as np
 
 from granlammps.engines.chain import hermite
+from granlammps.engines.chain import reductions
 from granlammps.engines.chain.events import refined_step
 from granlammps.engines.chain.kernels_base import AVAILABLE, accel, njit  # noqa: F401 (AVAILABLE: public)
-from granlammps.engines.chain.kernels_base import exact_overlap
+from granlammps.engines.chain.kernels_base import NO_RC, exact_overlap
 from granlammps.engines.chain.schemes import step as scheme_step
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def _peaks(step, dt, f, has2, f2, v, m, do_force, peak_f, peak_t, do_ke, peak_ke, tot):
     """Running peaks at ``step`` from the forces f (f2) at the start of the step (mirrors ``Recorder.peaks``)."""
     n = v.shape[0]
     if do_force:
+        _total_force(f, has2, f2, tot)
+        t = step * dt
+        for i in range(n):  # selects, not branches, so that the loop vectorises (same values stored)
+            x, p = tot[i], peak_f[i]
+            up = x > p
+            peak_f[i] = x if up else p
+            peak_t[i] = t if up else peak_t[i]
+    if do_ke:
+        for i in range(n):
+            e, p = 0.5 * m[i] * v[i] * v[i], peak_ke[i]
+            peak_ke[i] = e if e > p else p
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _total_force(f, has2, f2, tot):
+    """tot [N]: the total compressive force on each bead (2.3), one pass; each bead's sum in the order of
+    ``reference.Forces.total_compressive`` (0 + its right contact + its left one, then + f2 to the right,
+    + f2 from the left); chains of fewer than 4 beads take those loops one by one."""
+    n = tot.shape[0]
+    if n < 4:
         for i in range(n):
             tot[i] = 0.0
         for c in range(n - 1):
@@ -53,18 +75,22 @@ def _peaks(step, dt, f, has2, f2, v, m, do_force, peak_f, peak_t, do_ke, peak_ke
                 tot[c] += f2[c]
             for c in range(n - 2):
                 tot[c + 2] += f2[c]
-        for i in range(n):
-            if tot[i] > peak_f[i]:
-                peak_f[i] = tot[i]
-                peak_t[i] = step * dt
-    if do_ke:
-        for i in range(n):
-            e = 0.5 * m[i] * v[i] * v[i]
-            if e > peak_ke[i]:
-                peak_ke[i] = e
+        return
+    if not has2:
+        tot[0] = 0.0 + f[0]
+        for i in range(1, n - 1):
+            tot[i] = (0.0 + f[i]) + f[i - 1]
+        tot[n - 1] = 0.0 + f[n - 2]
+        return
+    tot[0] = (0.0 + f[0]) + f2[0]
+    tot[1] = ((0.0 + f[1]) + f[0]) + f2[1]
+    for i in range(2, n - 2):
+        tot[i] = (((0.0 + f[i]) + f[i - 1]) + f2[i]) + f2[i - 2]
+    tot[n - 2] = ((0.0 + f[n - 2]) + f[n - 3]) + f2[n - 4]
+    tot[n - 1] = (0.0 + f[n - 2]) + f2[n - 3]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def _contact_peaks(step, dt, f, f2, pc_idx, pc_second, peak_c, peak_ct):
     """Running peaks of chosen contacts' forces (f2: second-neighbour contacts) (mirrors ``Recorder.peaks``)."""
     src = f2 if pc_second else f
@@ -100,21 +126,32 @@ def _snapshot(step, ptr, steps, ub, vb, u_out_b, v_out_b):
 def _record(step, b, ptr, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t, hist):
     """Everything recorded at ``step`` of chain ``b`` inside the loop (f, f2, ab: forces and accelerations
     at the step's state).  pk: the peak arguments (see :func:`run_steps`); hist: the histories'."""
-    (peak_every, use_hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
-     ring, rstep, count, rtot, rpc) = pk
-    vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out = hist
-    has2 = P[2]
-    if (do_force or do_ke or do_pc) and step % peak_every == 0:
-        if do_pc:
-            _contact_peaks(step, dt, f, f2, pc_idx, pc_second, peak_c[b], peak_ct[b])
-        _peaks(step, dt, f, has2, f2, vb, m, do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
-        if use_hermite:
-            hermite.sample(step, dt, ub, vb, ab, P, m, ring[b], rstep[b], count[b], rtot[b], tot, do_force,
-                           peak_f[b], peak_t[b], do_ke, peak_ke[b], ke_t, do_pc, pc_idx, pc_second, rpc[b],
-                           f2 if pc_second else f, peak_c[b], peak_ct[b])
+    if (pk[2] or pk[5] or pk[7]) and step % pk[0] == 0:
+        _record_peaks(step, b, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t)
+    vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out = hist[:9]
     _copy(step, ptr, 0, vel_steps, vel_idx, vb, vel_out[b])
     _copy(step, ptr, 1, cf_steps, cf_idx, f, cf_out[b])
     _snapshot(step, ptr, snap_steps, ub, vb, u_out[b], v_out[b])
+    reductions.record(step, b, ub, vb, m, f, f2, P, hist[9])
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _record_peaks(step, b, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t):
+    """The running peaks of chain ``b`` at a peak step (:func:`_record`).  Compiled without numba's reference
+    counting (``_nrt=False``; nothing here allocates): unpacking pk's 13 arrays and taking their rows of
+    chain b cost ~2 atomic reference-count updates per array per step otherwise, which for a 520-bead chain
+    cost about what the peaks' arithmetic does.  Numba gives callees their caller's flags, so only functions
+    that never allocate may be called from here (hence not _record itself, whose reductions allocate)."""
+    (peak_every, use_hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
+     ring, rstep, count, rtot, rpc) = pk
+    has2 = P[2]
+    if do_pc:
+        _contact_peaks(step, dt, f, f2, pc_idx, pc_second, peak_c[b], peak_ct[b])
+    _peaks(step, dt, f, has2, f2, vb, m, do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
+    if use_hermite:
+        hermite.sample(step, dt, ub, vb, ab, P, m, ring[b], rstep[b], count[b], rtot[b], tot, do_force,
+                       peak_f[b], peak_t[b], do_ke, peak_ke[b], ke_t, do_pc, pc_idx, pc_second, rpc[b],
+                       f2 if pc_second else f, peak_c[b], peak_ct[b])
 
 
 @njit(cache=True, nogil=True)
@@ -151,7 +188,9 @@ def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, l
     stats: (B, 3) its counters.  pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc,
     pc_idx, pc_second, peak_c, peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
     state, :mod:`~granlammps.engines.chain.hermite`); hist: (vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
-    cf_out, snap_steps, u_out, v_out)."""
+    cf_out, snap_steps, u_out, v_out, red), red being the reductions' tuple (energy, virial, momentum and
+    force_snapshot schedules, their (B, 4) pointers, outputs ke, pe, virial, momentum, force_snapshot and a
+    (B, N) scratch: ``Recorder.reduction_args``, :func:`granlammps.engines.chain.reductions.record`)."""
     refine, cap, M, g, tol = ev
     B, n = u.shape
     w = np.empty((5, n))
@@ -168,7 +207,8 @@ def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, l
         ub, vb, ab, mb = u[b], v[b], a[b], m[b]
         P = (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], law[0], law[1][b])
         ptr = _start(first_step, hist[0], hist[3], hist[6])
-        if fsal and _records_at(first_step, ptr, pk[0], do_peaks, hist[0], hist[3], hist[6]):
+        if fsal and (_records_at(first_step, ptr, pk[0], do_peaks, hist[0], hist[3], hist[6])
+                     or reductions.due_at(first_step, b, hist[9])):
             accel(ub, P, f, f2, w[0])  # forces at the first step's state (a is given)
         for j in range(stop):
             step = first_step + j

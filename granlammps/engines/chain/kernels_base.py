@@ -16,6 +16,14 @@ schemes' nested calls as cheaply as the old 7-tuple.  Measured per call, 500 bea
 best of 5 (one session): accel with a run-time False 0.70-0.74 us against 0.61 us
 before; a verlet step through step -> step_verlet -> accel with six separate law arrays
 1.20 us, with G 1.04 us, before 1.04 us.
+
+``_nrt=False`` (numba's reference counting off; :data:`NO_RC`, empty on a numba without that private
+option, where the arithmetic is the same and only slower) on every function here and in schemes.py and
+hermite.py: none of them allocates, and taking P's arrays out of the tuple, or a row of a 2D array,
+otherwise costs two atomic reference-count updates per array per call (dozens per RK4 step; measured,
+one session, CPU time, accel + step_rk4 on a 520-bead chain: ~1.1e8 bead-steps/s with them, 1.4-1.7e8 without).
+Numba compiles a callee with its caller's flags unless the callee sets them, so a function called from
+these must not allocate either (it inherits ``_nrt=False``).  Arithmetic is unchanged (bit-identical).
 """
 from __future__ import annotations
 
@@ -25,8 +33,15 @@ try:  # numba is a dependency; the guard keeps the NumPy reference usable withou
     from numba import njit
 
     AVAILABLE = True
+    try:  # ``_nrt`` is a private option of numba's CPU target: used only where this numba knows it
+        from numba.core.cpu import CPUTargetOptions
+
+        NO_RC = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
+    except ImportError:  # pragma: no cover - a numba without that module: reference counting stays on
+        NO_RC = {}
 except ImportError:  # pragma: no cover - exercised only where numba is missing
     AVAILABLE = False
+    NO_RC = {}
 
     def njit(*args, **kwargs):
         def wrap(f):
@@ -35,7 +50,7 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
         return wrap(args[0]) if args and callable(args[0]) else wrap
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def exact_overlap(du, ell, h, D):
     """(delta, a / r) of a layer contact at relative displacement du = u_c - u_{c+s} [m]:
     a = h - du, r = sqrt(ell^2 + a^2), delta = D - r [m] (not clipped), a / r the contact's cosine to the axis."""
@@ -44,7 +59,7 @@ def exact_overlap(du, ell, h, D):
     return D - r, a / r
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def exact_force(du, nk, ell, h, D):
     """Axial force [N] of a layer contact, nk <delta>^{3/2} (h - du) / sqrt(ell^2 + (h - du)^2)
     (:mod:`granlammps.engines.chain.geometry`; its NumPy twin there does the same operations)."""
@@ -55,29 +70,66 @@ def exact_force(du, nk, ell, h, D):
     return math.sqrt(d) * d * nk * (a / r)
 
 
-@njit(cache=True, nogil=True)
-def accel(us, P, f, f2, acc):
-    """acc = a(us) [m/s^2] for one chain; contact forces [N] left in f (and f2).  Mirrors ``reference.Forces``."""
-    if P[7]:
-        _accel_exact(us, P, f, f2, acc)
-        return
-    k, d0, has2, k2, d02 = P[0], P[1], P[2], P[3], P[4]
-    n = us.shape[0]
-    for c in range(n - 1):
-        d = us[c] - us[c + 1] + d0[c]
+@njit(cache=True, nogil=True, **NO_RC)
+def hertz_forces(us, o, k, d0, f):
+    """f[c] = k[c] <us[c] - us[c+o] + d0[c]>^{3/2} [N] for the contacts (c, c + o), c < n - o.
+
+    One vectorised loop (vsqrtpd on 4 contacts; the clip compiles to vmaxpd).  The square root bounds
+    it: ~1.7 (overlaps 0) to ~2.3 (overlaps > 0) cycles per contact, measured at 2.6 GHz; skipping the
+    roots of blocks of open contacts (32 a block, exact: 0 * k[c]) was measured slower, 2.5-7.7 cycles."""
+    for c in range(us.shape[0] - o):
+        d = us[c] - us[c + o] + d0[c]
         d = d if d > 0.0 else 0.0
         f[c] = math.sqrt(d) * d * k[c]
-    if has2:
-        for c in range(n - 2):
-            d = us[c] - us[c + 2] + d02[c]
-            d = d if d > 0.0 else 0.0
-            f2[c] = math.sqrt(d) * d * k2[c]
-    _assemble(P, f, f2, acc)
 
 
-@njit(cache=True, nogil=True)
-def _assemble(P, f, f2, acc):
-    """acc [m/s^2] from the contact forces f (and f2) [N], the end load and the masses of P."""
+@njit(cache=True, nogil=True, **NO_RC)
+def forces(us, P, f, f2):
+    """Contact forces [N] at us into f (and f2) under P's law (the first half of :func:`accel`)."""
+    if P[7]:
+        _forces_exact(us, P, f, f2)
+        return
+    hertz_forces(us, 1, P[0], P[1], f)
+    if P[2]:
+        hertz_forces(us, 2, P[3], P[4], f2)
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def accel(us, P, f, f2, acc):
+    """acc = a(us) [m/s^2] for one chain; contact forces [N] left in f (and f2).  Mirrors ``reference.Forces``."""
+    forces(us, P, f, f2)
+    assemble(P, f, f2, acc)
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def assemble(P, f, f2, acc):
+    """acc [m/s^2] from the contact forces f (and f2) [N], the end load and the masses of P.
+
+    One pass, bead by bead, with each bead's operations in the reference's order (its first-neighbour
+    forces, + f2 from the left, - f2 to the right, the end load, times 1/m); chains of fewer than 4
+    beads take :func:`_assemble_small`, the reference's loops one by one."""
+    has2, load, inv_m = P[2], P[5], P[6]
+    n = acc.shape[0]
+    if n < 4:
+        _assemble_small(P, f, f2, acc)
+        return
+    if not has2:
+        acc[0] = (-f[0] + load) * inv_m[0]
+        for i in range(1, n - 1):
+            acc[i] = (f[i - 1] - f[i]) * inv_m[i]
+        acc[n - 1] = (f[n - 2] - load) * inv_m[n - 1]
+        return
+    acc[0] = ((-f[0] - f2[0]) + load) * inv_m[0]
+    acc[1] = ((f[0] - f[1]) - f2[1]) * inv_m[1]
+    for i in range(2, n - 2):
+        acc[i] = (((f[i - 1] - f[i]) + f2[i - 2]) - f2[i]) * inv_m[i]
+    acc[n - 2] = ((f[n - 3] - f[n - 2]) + f2[n - 4]) * inv_m[n - 2]
+    acc[n - 1] = ((f[n - 2] + f2[n - 3]) - load) * inv_m[n - 1]
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _assemble_small(P, f, f2, acc):
+    """:func:`assemble` for chains of fewer than 4 beads: the reference's operations loop by loop."""
     has2, load, inv_m = P[2], P[5], P[6]
     n = acc.shape[0]
     acc[0] = -f[0]
@@ -95,9 +147,9 @@ def _assemble(P, f, f2, acc):
         acc[i] *= inv_m[i]
 
 
-@njit(cache=True, nogil=True)
-def _accel_exact(us, P, f, f2, acc):
-    """:func:`accel` under the exact-geometry law (same assembly of the forces into acc)."""
+@njit(cache=True, nogil=True, **NO_RC)
+def _forces_exact(us, P, f, f2):
+    """:func:`forces` under the exact-geometry law (the axial forces of :func:`exact_force`)."""
     k, has2, k2 = P[0], P[2], P[3]
     G = P[8]
     ell, h, D, ell2, h2, D2 = G[0], G[1], G[2], G[3], G[4], G[5]
@@ -107,4 +159,3 @@ def _accel_exact(us, P, f, f2, acc):
     if has2:
         for c in range(n - 2):
             f2[c] = exact_force(us[c] - us[c + 2], k2[c], ell2[c], h2[c], D2[c])
-    _assemble(P, f, f2, acc)

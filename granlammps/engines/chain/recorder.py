@@ -4,10 +4,10 @@ One :class:`Recorder` per run allocates the arrays of the observers
 (:mod:`granlammps.observe.observers`: names, shapes (B, T, ...) and units are
 theirs) and writes them at each observer's own trigger steps.  The NumPy
 reference loop calls :meth:`Recorder.observe` at every step; the compiled
-loop writes the copies (velocities, contact forces, snapshots) and the
-running peaks itself (:meth:`Recorder.kernel_args`) and leaves only the
-reductions (energy, momentum, virial: NumPy sums, kept in NumPy so that
-both paths round alike) to :meth:`Recorder.reduce`, at their steps.
+loop writes the copies (velocities, contact forces, snapshots), the running
+peaks and the reductions (energy, momentum, virial, force maps: NumPy sums
+in the NumPy path, :mod:`~granlammps.engines.chain.reductions`' bit-identical
+copies of them in the compiled one) itself (:meth:`Recorder.kernel_args`).
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from granlammps.errors import require
 from granlammps.observe.observers import (ContactForce, ParticleVelocity, PeakContactForce, PeakForce, PeakKE, Span, find,
                                           peak_every, time_axes)
 
-#: observers whose samples are sums over beads (NumPy's pairwise summation; recorded between kernel calls)
+#: observers whose samples are sums over beads (NumPy's pairwise summation; :mod:`~granlammps.engines.chain.reductions`)
 REDUCTIONS = ("energy", "momentum", "virial", "force_snapshot")
 
 
@@ -201,7 +201,8 @@ class Recorder:
         """The recording arguments of the compiled loop (dummies for what is not requested): the peak tuple
         (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c,
         peak_ct, then the Hermite state ring, rstep, count, rtot, rpc) and the history tuple ((steps, index,
-        out) of the velocity and contact-force histories and (steps, u_out, v_out) of the snapshots)."""
+        out) of the velocity and contact-force histories, (steps, u_out, v_out) of the snapshots, then the
+        reductions' tuple :meth:`reduction_args`)."""
         B = self.s.shape[0]
         no_steps, no_idx, no_out = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((B, 0, 0))
         flat = np.zeros((B, 1))
@@ -216,7 +217,23 @@ class Recorder:
                  self.do_pc, self.pc if self.do_pc else no_idx, self.do_pc and self.pc_second,
                  out.get("peak_contact_force", flat), out.get("peak_contact_force_time", flat),
                  self.ring, self.rstep, self.count, self.rtot, self.rpc)
-        return peaks, (*vel, *cf, *snap)
+        return peaks, (*vel, *cf, *snap, self.reduction_args())
+
+    def reduction_args(self) -> tuple:
+        """The reductions' part of the compiled loop's history tuple (:func:`granlammps.engines.chain.reductions.record`):
+        the schedules of energy, virial, momentum and force_snapshot, a (B, 4) pointer per chain into them, the
+        outputs ke, pe, virial, momentum (B, T) and force_snapshot (B, T, N), and a (B, N) scratch (dummies for
+        what is not requested)."""
+        B, N = self.s.shape
+        out, sched = self.out, self.sched
+        none = np.zeros(0, np.int64)
+        steps = tuple(np.ascontiguousarray(sched[k], dtype=np.int64) if k in sched else none
+                      for k in ("energy", "virial", "momentum", "force_snapshot"))
+        row = np.zeros((B, 0))
+        ptr = np.zeros((B, 4), np.int64)
+        work = np.zeros((B, N)) if any(k in sched for k in REDUCTIONS) else np.zeros((B, 1))
+        return (*steps, ptr, out.get("ke", row), out.get("pe", row), out.get("virial", row),
+                out.get("momentum", row), out.get("force_snapshot", np.zeros((B, 0, 0))), work)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return self.out

@@ -22,7 +22,7 @@ arithmetic in the same order (bit-identical results, tests/test_chain_speed_path
 """
 from __future__ import annotations
 
-from granlammps.engines.chain.kernels_base import accel, njit
+from granlammps.engines.chain.kernels_base import NO_RC, accel, njit
 
 #: the chain engine's default scheme (benchmarks/README.md, "Chain-engine schemes": at the dt rule's step
 #: bm6 costs about what rk4 does per step and its peak-force error is 6-15x smaller on the ordered
@@ -40,7 +40,7 @@ BM_B4 = 1.0 - 2.0 * (BM_B1 + BM_B2 + BM_B3)
 BM6_STAGES = ((BM_B1, BM_A1), (BM_B2, BM_A2), (BM_B3, BM_A3), (BM_B4, BM_A3), (BM_B3, BM_A2), (BM_B2, BM_A1))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def step_rk4(ub, vb, acc, h, P, f, f2, w):
     """Classical RK4 (acc = a(ub) in, unchanged).  w: work rows us, vs, sv, sa, a (5, n)."""
     n = ub.shape[0]
@@ -67,7 +67,7 @@ def step_rk4(ub, vb, acc, h, P, f, f2, w):
         vb[i] += h6 * (acc[i] + 2.0 * sa[i] + a[i])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def step_rkn4(ub, vb, acc, h, P, f, f2, w):
     """Three-stage RKN4 (acc = k1 = a(ub) in, unchanged).  w rows: us, k2, k3."""
     n = ub.shape[0]
@@ -84,14 +84,14 @@ def step_rkn4(ub, vb, acc, h, P, f, f2, w):
         vb[i] += h6 * (acc[i] + 4.0 * k2[i] + k3[i])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def _kick_drift(ub, vb, acc, kick, drift):
     for i in range(ub.shape[0]):
         vb[i] += kick * acc[i]
         ub[i] += drift * vb[i]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def step_bm6(ub, vb, acc, h, P, f, f2, w):
     """Blanes-Moan SRKN_6^b (acc = a(ub) in; a of the new state out)."""
     _kick_drift(ub, vb, acc, BM_B1 * h, BM_A1 * h)
@@ -111,7 +111,7 @@ def step_bm6(ub, vb, acc, h, P, f, f2, w):
         vb[i] += b1 * acc[i]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def step_verlet(ub, vb, acc, h, P, f, f2, w):
     """Velocity Verlet (acc = a(ub) in; a of the new state out)."""
     n = ub.shape[0]
@@ -124,7 +124,7 @@ def step_verlet(ub, vb, acc, h, P, f, f2, w):
         vb[i] += h2 * acc[i]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, **NO_RC)
 def step(scheme, ub, vb, acc, h, P, f, f2, w):
     """One step of scheme id ``scheme`` (see ``SCHEMES``)."""
     if scheme == 0:

@@ -19,7 +19,7 @@ largest sample.  The measured errors and costs: benchmarks/README.md.
 Kernels: "numpy" is the reference loop of :mod:`~granlammps.engines.chain.reference_loops`
 (one Python iteration per step); "numba" the compiled loop of
 :mod:`~granlammps.engines.chain.kernels` (same arithmetic, bit-identical arrays,
-~10-50x faster, history samples written inside the loop); "auto" takes numba
+~10-50x faster, history samples and reductions written inside the loop); "auto" takes numba
 when it is importable.
 """
 from __future__ import annotations
@@ -103,7 +103,8 @@ def total_energy(system: ChainSystem, u: np.ndarray, v: np.ndarray) -> np.ndarra
 
 def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: Recorder, u, v, bar,
               refine: bool, counters) -> None:
-    """The compiled loop, returning to Python only at the reductions' steps (and every ``_CHUNK`` steps for a bar)."""
+    """The compiled loop, returning to Python only at its end (and every ``_CHUNK`` steps for a bar):
+    every observer, reductions included, records inside it (:mod:`~granlammps.engines.chain.reductions`)."""
     from granlammps.engines.chain import events, kernels
     from granlammps.engines.chain.schemes import SCHEMES
 
@@ -114,22 +115,14 @@ def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: 
               float(dt))
     pk, hist = rec.kernel_args()
     ev = (bool(refine), events.CAP, events.GRADE_M, float(events.GRADE_G), _event_tol(s, dt))
-    red = rec.reduction_steps()
-    parts = [red, [0, steps]] + ([np.arange(0, steps, _CHUNK)] if bar is not None else [])
+    parts = [[0, steps]] + ([np.arange(0, steps, _CHUNK)] if bar is not None else [])
     cuts = np.unique(np.concatenate(parts).astype(np.int64))
-    reduce_at = set(red.tolist())
     a = forces(u).copy() if fsal else np.zeros(s.shape)
     for s0, s1 in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
-        if s0 in reduce_at:
-            forces(u)
-            rec.reduce(s0, u, v, forces)
         last = s1 == steps
         kernels.run_steps(scheme, fsal, ev, u, v, a, *common, s0, s1 - s0, last, pk, hist, counters)
         if bar is not None:
             bar.update(s1 - s0)
-    if red.size and red[-1] == steps:
-        forces(u)
-        rec.reduce(steps, u, v, forces)
 
 
 def _event_tol(system: ChainSystem, dt: float) -> float:
