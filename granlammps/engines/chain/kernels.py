@@ -35,7 +35,7 @@ from granlammps.engines.chain import hermite
 from granlammps.engines.chain import reductions
 from granlammps.engines.chain.events import refined_step
 from granlammps.engines.chain.kernels_base import AVAILABLE, accel, njit  # noqa: F401 (AVAILABLE: public)
-from granlammps.engines.chain.kernels_base import NO_RC, exact_overlap
+from granlammps.engines.chain.kernels_base import NO_RC, exact_overlap, total_force
 from granlammps.engines.chain.schemes import step as scheme_step
 
 
@@ -44,7 +44,7 @@ def _peaks(step, dt, f, has2, f2, v, m, do_force, peak_f, peak_t, do_ke, peak_ke
     """Running peaks at ``step`` from the forces f (f2) at the start of the step (mirrors ``Recorder.peaks``)."""
     n = v.shape[0]
     if do_force:
-        _total_force(f, has2, f2, tot)
+        total_force(f, has2, f2, tot)
         t = step * dt
         for i in range(n):  # selects, not branches, so that the loop vectorises (same values stored)
             x, p = tot[i], peak_f[i]
@@ -55,39 +55,6 @@ def _peaks(step, dt, f, has2, f2, v, m, do_force, peak_f, peak_t, do_ke, peak_ke
         for i in range(n):
             e, p = 0.5 * m[i] * v[i] * v[i], peak_ke[i]
             peak_ke[i] = e if e > p else p
-
-
-@njit(cache=True, nogil=True, **NO_RC)
-def _total_force(f, has2, f2, tot):
-    """tot [N]: the total compressive force on each bead (2.3), one pass; each bead's sum in the order of
-    ``reference.Forces.total_compressive`` (0 + its right contact + its left one, then + f2 to the right,
-    + f2 from the left); chains of fewer than 4 beads take those loops one by one."""
-    n = tot.shape[0]
-    if n < 4:
-        for i in range(n):
-            tot[i] = 0.0
-        for c in range(n - 1):
-            tot[c] += f[c]
-        for c in range(n - 1):
-            tot[c + 1] += f[c]
-        if has2:
-            for c in range(n - 2):
-                tot[c] += f2[c]
-            for c in range(n - 2):
-                tot[c + 2] += f2[c]
-        return
-    if not has2:
-        tot[0] = 0.0 + f[0]
-        for i in range(1, n - 1):
-            tot[i] = (0.0 + f[i]) + f[i - 1]
-        tot[n - 1] = 0.0 + f[n - 2]
-        return
-    tot[0] = (0.0 + f[0]) + f2[0]
-    tot[1] = ((0.0 + f[1]) + f[0]) + f2[1]
-    for i in range(2, n - 2):
-        tot[i] = (((0.0 + f[i]) + f[i - 1]) + f2[i]) + f2[i - 2]
-    tot[n - 2] = ((0.0 + f[n - 2]) + f[n - 3]) + f2[n - 4]
-    tot[n - 1] = (0.0 + f[n - 2]) + f2[n - 3]
 
 
 @njit(cache=True, nogil=True, **NO_RC)

@@ -159,3 +159,36 @@ def _forces_exact(us, P, f, f2):
     if has2:
         for c in range(n - 2):
             f2[c] = exact_force(us[c] - us[c + 2], k2[c], ell2[c], h2[c], D2[c])
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def total_force(f, has2, f2, tot):
+    """tot [N]: the total compressive force on each bead (2.3), one pass; each bead's sum in the order of
+    ``reference.Forces.total_compressive`` (0 + its right contact + its left one, then + f2 to the right,
+    + f2 from the left); chains of fewer than 4 beads take those loops one by one."""
+    n = tot.shape[0]
+    if n < 4:
+        for i in range(n):
+            tot[i] = 0.0
+        for c in range(n - 1):
+            tot[c] += f[c]
+        for c in range(n - 1):
+            tot[c + 1] += f[c]
+        if has2:
+            for c in range(n - 2):
+                tot[c] += f2[c]
+            for c in range(n - 2):
+                tot[c + 2] += f2[c]
+        return
+    if not has2:
+        tot[0] = 0.0 + f[0]
+        for i in range(1, n - 1):
+            tot[i] = (0.0 + f[i]) + f[i - 1]
+        tot[n - 1] = 0.0 + f[n - 2]
+        return
+    tot[0] = (0.0 + f[0]) + f2[0]
+    tot[1] = ((0.0 + f[1]) + f[0]) + f2[1]
+    for i in range(2, n - 2):
+        tot[i] = (((0.0 + f[i]) + f[i - 1]) + f2[i]) + f2[i - 2]
+    tot[n - 2] = ((0.0 + f[n - 2]) + f[n - 3]) + f2[n - 4]
+    tot[n - 1] = (0.0 + f[n - 2]) + f2[n - 3]

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from granlammps.engines.chain.kernels_base import exact_overlap, njit
+from granlammps.engines.chain.kernels_base import exact_overlap, njit, total_force
 
 #: NumPy's PW_BLOCKSIZE: the largest block summed with eight accumulators
 _BLOCK = 128
@@ -157,22 +157,6 @@ def potential(ub, P, f, f2, w):
 
 
 @njit(cache=True, nogil=True)
-def _total_compressive(n, has2, f, f2, out):
-    """Total compressive force per bead (2.3) [N] into out (``reference.Forces.total_compressive``)."""
-    for i in range(n):
-        out[i] = 0.0
-    for c in range(n - 1):
-        out[c] += f[c]
-    for c in range(n - 1):
-        out[c + 1] += f[c]
-    if has2:
-        for c in range(n - 2):
-            out[c] += f2[c]
-        for c in range(n - 2):
-            out[c + 2] += f2[c]
-
-
-@njit(cache=True, nogil=True)
 def record(step, b, ub, vb, m, f, f2, P, red):
     """The reductions of chain ``b`` due at ``step`` (f, f2: forces [N] at ub), as ``Recorder.reduce``.
 
@@ -199,7 +183,7 @@ def record(step, b, ub, vb, m, f, f2, P, red):
         mom[b, i] = np_sum(wb, n)
     i = _due(step, pb, FORCE_SNAPSHOT, st_fs)
     if i >= 0:
-        _total_compressive(n, P[2], f, f2, fs[b, i])
+        total_force(f, P[2], f2, fs[b, i])
 
 
 @njit(cache=True, nogil=True)

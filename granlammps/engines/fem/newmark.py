@@ -413,10 +413,7 @@ class _SchurBatch:
 def _batch_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, max_iter, newton, stats):
     """The generator behind :func:`newmark_batch` (inputs checked): :func:`_steps` column-masked."""
     n, columns = d.shape
-    a = np.empty((n, columns), order="F")
-    for j in range(columns):                                 # the initial state column by column, as newmark
-        f_bar = bars.internal_force(d[:, j]) if bars is not None else 0.0
-        a[:, j] = (f0[:, j] - (k @ d[:, j] + f_bar)) / mass
+    a = _initial_accelerations(k, mass, bars, f0, d)        # the initial state column by column, as newmark
     t, step = 0.0, 0
     yield t, d, v, a
     while steps is None or step < steps:
