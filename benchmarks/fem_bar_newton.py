@@ -13,6 +13,8 @@ Equivalence: the whole displacement history (every dof, every step) of a single 
 peak) with "bars" against "schur": max |d_bars - d_schur| / max |d_schur| and the Newton counts; for the
 16 batched frequencies the top-centre histories and the per-column Newton counts of the two batches, and
 the amplitudes (half peak-to-peak of d-bar, ``steady_amplitude``) and the frequency of the largest.
+"bars" solves ``A`` by banded Cholesky, "schur" by SuperLU: the histories part by ~1.6e-9 (relative) over
+2000 steps, the run's amplification of round-off (each differs from a dense Cholesky's by ~1e-8).
 
 Projection of the full embedded sweep on 2 ranks, as benchmarks/fem_sweep_cost.py: per reading the busier
 rank runs 21 + 9 + 4 points (41 coarse, 18 + 8 refinement points over 2 ranks), two readings, 60 000 steps

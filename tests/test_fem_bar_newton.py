@@ -1,7 +1,9 @@
 """Newton in bar space (engines/fem/bar_newton.py, solver "bars") against the "schur" and "full" solvers.
 
-"bars" is the full Newton rewritten on the bars' n_bars-dimensional system with one sparse solve per
-step, so its iterates and stopping decisions are the other solvers' up to round-off.  Measured on the
+"bars" is Newton rewritten on the bars' n_bars-dimensional system with one banded solve per step
+(modified Newton: a step reuses its first iteration's factor), so its stopping decisions are the other
+solvers' and its iterates theirs up to round-off (grown over a run: A is solved by banded Cholesky in
+"bars", by SuperLU in "schur"; modified Newton stops ~1e-11 relative from the full Newton).  Measured on the
 20 x 2 beam with the steel chain (quick sizes of beam-embedded-sweep), dt 2e-4 s, 61.5 Hz (about its
 first mode with the spheres) unless said; the values are in the comments.
 """
@@ -41,8 +43,10 @@ def test_bars_trajectory_is_the_schur_trajectory(reading, delta):
     (ref, st_ref), (ds, st) = _run(system, "schur"), _run(system, "bars")
     # the same Newton iteration counts (measured 618 on_beam, 601 in_channel with Delta = 5e-4)
     assert st["iterations"] == st_ref["iterations"] > STEPS
-    # measured 9.6e-14 (on_beam) and 1.5e-13 (in_channel, precompressed) of the largest displacement
-    assert np.abs(ds - ref).max() < 1.5e-12 * np.abs(ref).max()
+    # "bars" solves A by banded Cholesky, "schur" by SuperLU: each solve errs by ~1e-13 (cond(A) 2.6e3),
+    # grown over the 300 steps to 8.0e-11 (on_beam) and 5.0e-11 (in_channel, precompressed) of the
+    # largest displacement (9.6e-14 and 1.5e-13 when both used the one SuperLU factorisation)
+    assert np.abs(ds - ref).max() < 8e-10 * np.abs(ref).max()
 
 
 @pytest.mark.parametrize("reading, delta", CASES)
@@ -53,7 +57,7 @@ def test_one_step_with_active_bars_is_the_full_newton_step(reading, delta):
     assert np.count_nonzero(system.bars.force(d)) >= system.bars.n_bars // 2   # measured 10 and 20 of 20
     one = {s: list(newmark.newmark(system.stiffness, system.mass, system.bars, load, DT, 1, d0=d, v0=v,
                                    tol=1e-10, solver=s))[-1][1] for s in ("bars", "full")}
-    # measured 6.8e-14 (on_beam) and 1.1e-13 (in_channel)
+    # measured 1.0e-13 (on_beam) and 1.0e-13 (in_channel)
     assert np.abs(one["bars"] - one["full"]).max() < 1e-12 * np.abs(one["full"]).max()
 
 
@@ -89,7 +93,9 @@ def test_batch_columns_are_the_single_bars_runs_bit_for_bit(reading, delta):
 def test_without_bars_a_step_is_one_solve_as_schur():
     system = beam.beam_system(sizes("beam", "quick", "beam-linear-sweep"), 20, 2)
     (ref, st_ref), (ds, st) = _run(system, "schur", steps=100), _run(system, "bars", steps=100)
-    assert np.array_equal(ds, ref) and st["iterations"] == st_ref["iterations"] == 100   # measured: equal
+    assert st["iterations"] == st_ref["iterations"] == 100
+    # banded Cholesky ("bars") against SuperLU ("schur"): measured 1.3e-11 of the largest displacement
+    assert np.abs(ds - ref).max() < 1.5e-10 * np.abs(ref).max()
 
 
 def test_refuses_unknown_solvers_and_reports_no_convergence():

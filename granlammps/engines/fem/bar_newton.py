@@ -1,10 +1,10 @@
 """Newton in bar space: the Newmark-Newton step of :mod:`granlammps.engines.fem.newmark` (solver "bars").
 
 A step solves ``A x + C F(C^T x + s0) = b`` [N] for the displacements ``x`` [m] of the free dofs, with
-``A = K_lin + M / (beta dt^2)`` (constant, factorised once), ``C`` (n, n_bars) the bars' incidence (+1 on
-the left dof, -1 on the right), ``s = C^T x + s0`` the shortenings [m] (``s0 = (N - 1) delta0``) and
-``F`` the Hertz force law (:mod:`~granlammps.engines.fem.bars`).  With ``B = A^{-1} C`` and
-``G = C^T B`` (n_bars, n_bars) computed once and ``z = A^{-1} b`` (ONE sparse solve per step), every
+``A = K_lin + M / (beta dt^2)`` (constant, factorised once: :class:`BandedCholesky`), ``C`` (n, n_bars)
+the bars' incidence (+1 on the left dof, -1 on the right), ``s = C^T x + s0`` the shortenings [m] (``s0 =
+(N - 1) delta0``) and ``F`` the Hertz force law (:mod:`~granlammps.engines.fem.bars`).  With ``B = A^{-1} C`` and
+``G = C^T B`` (n_bars, n_bars) computed once and ``z = A^{-1} b`` (ONE banded solve per step), every
 iterate of the full Newton (solver "full") is ``x_j = z - B w_j`` for a bar-force vector ``w_j`` [N],
 and the full Newton is, in exact arithmetic, Newton on the n_bars-dimensional system
 ``s + G F(s) = s_z = C^T z + s0``:
@@ -14,6 +14,27 @@ and the full Newton is, in exact arithmetic, Newton on the n_bars-dimensional sy
 (``K_j`` the bars' tangents at ``s_j``; with ``D = sqrt(K_j)`` on the active bars the solve is the
 Cholesky solve of ``I + D G D`` gathered on the active bars, inactive bars have ``w = 0``).  The first
 iterate's shortening is the predictor's, ``s_0 = C^T p + s0``.
+
+Modified Newton: ``I + D G D`` is factorised (LAPACK ``dpotrf``) at a step's first iteration and its
+factor, with its ``D``, reused in the step's next iterations while the active set is the one it was made
+on; it is made again when the active set changes or when an iteration on a reused factor did not shrink
+the step ``||x_j - x_{j-1}||`` by 10x.  A step iterates about twice (the first iteration corrects the
+predictor by ~(omega dt)^3 / 6, the second verifies), so this halves the factorisations; the reused
+tangent is off by ~the first correction, so the iteration contracts by ~5e-6 and stops ~1e-11 (relative)
+from the full Newton's iterate.  Measured (100 x 6 beam of benchmarks/fem_bar_newton.py, 47.5 Hz, 2000
+steps, this solver with and without the reuse): the same 4034 Newton iterations as full Newton and "schur",
+the whole displacement
+history 3.9e-12 (relative to its largest value) from this solver's full-Newton run.
+
+``A`` (SPD, graph a 101 x 7 node grid on the 100 x 6 beam) is factorised once by LAPACK's banded
+Cholesky ``dpbtrf`` in the reverse Cuthill-McKee order (bandwidth 29, 201 in the mesh's order) and
+solved by a compiled banded substitution over all columns at once (:func:`_band_solve`): 0.37 ms for 16
+right-hand sides against 0.67 ms for SuperLU and 1.16 ms for LAPACK's ``dpbtrs``
+(``cho_solve_banded``, one column at a time) on the loaded 2-core machine.  Its solves err like
+SuperLU's (1.6e-13 against 1.1e-13 of a dense solve, cond(A) 5.7e3), but differently: over the 2000
+steps the history differs from "schur"'s (SuperLU) by 1.6e-9 relative, as SuperLU's and this one's
+differ from a dense Cholesky's (1.0e-8, 1.2e-8): the run's amplification of round-off, not an error of
+either (9.6e-14 to 3.4e-13 when both used the one SuperLU factorisation).
 
 Products with ``B`` and ``G`` go through the bars' nd free dofs: ``E = A^{-1}`` restricted to their
 columns (n, nd), ``S = E`` on their rows (nd, nd), ``B w = E (C w)`` and ``G w = C^T S (C w)`` with the
@@ -32,19 +53,24 @@ iterate met the test to within that, and the measured Newton counts equal the "s
 (benchmarks/fem_bar_newton.py: 16 columns x 2000 steps of the 100 x 6 beam, every count equal).
 ``x = z - Q (R C w)`` once per step at the end.
 
-Per step the cost is one multi-right-hand-side sparse solve for all columns, then per column (in one
+Per step the cost is one multi-right-hand-side banded solve for all columns, then per column (in one
 compiled loop, :func:`newton_columns`) one pass over ``Q`` for ``Q^T [z, z - p]`` and one for ``x`` (BLAS,
-the same calls for every column, on the one copy of ``Q``: memory traffic, not flops, sets their cost), and per Newton iteration O(nd^2) work and a LAPACK Cholesky of the
-active bars' system.  Every operation on a column depends on that column only (the SuperLU solve is
-exact per column), so a batch column is its one-column run bit for bit.  Compiled with numba
-(``cache=True``): the first use in a fresh tree compiles for about 12 s of CPU.
+the same calls for every column, on the one copy of ``Q``: memory traffic, not flops, sets their cost),
+and per Newton iteration O(nd^2) work and, at the first iteration (above), a LAPACK Cholesky of the active
+bars' system.  Every operation on a column depends on that column only (the banded solve does each column's
+operations in the one order whatever the number of columns), so a batch column is its one-column run
+bit for bit.  Cost (CPU, 16 columns, 500 steps from rest; the three versions swapped in one process,
+3 interleaved repeats): 2.50 ms a step with SuperLU and full Newton, 2.06 with the banded solve, 1.86
+with modified Newton as well (1.34x); of the 1.86 about 0.64 ms are the ``Q`` products, 0.37 the banded
+solve.  Compiled with numba (``cache=True``): the first use in a fresh tree compiles for about 12 s of CPU.
 """
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numba import njit
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from granlammps.errors import ScenarioError
 
@@ -58,7 +84,7 @@ class BarSpace:
     def __init__(self, k, m_eff, bars):
         self.m_eff = m_eff
         n = m_eff.size
-        self.lu = spla.splu(sp.csc_matrix(k + sp.diags(m_eff)))
+        self.lu = BandedCholesky(k + sp.diags(m_eff))
         self.linear = bars is None
         if self.linear:
             return
@@ -111,6 +137,71 @@ class BarSpace:
         return x, its
 
 
+class BandedCholesky:
+    """``A = L L^T`` of a sparse symmetric positive definite ``a`` (n, n) in the reverse Cuthill-McKee order
+    (bandwidth 29 for the 100 x 6 beam's 1386 dofs, 201 in the mesh's order): LAPACK's ``dpbtrf``
+    (``scipy.linalg.cholesky_banded``) once, then :meth:`solve` by the compiled banded substitution
+    :func:`_band_solve` (per column the same operations in the same order whatever the number of columns).
+    Raises :class:`ScenarioError` if ``a`` is not positive definite."""
+
+    def __init__(self, a):
+        a = sp.csr_matrix(a)
+        n = a.shape[0]
+        self.perm = np.ascontiguousarray(reverse_cuthill_mckee(a, symmetric_mode=True), dtype=np.int64)
+        ap = a[self.perm][:, self.perm].tocoo()
+        keep = ap.row >= ap.col
+        band = ap.row[keep] - ap.col[keep]
+        self.bandwidth = int(band.max(initial=0))
+        ab = np.zeros((self.bandwidth + 1, n))
+        ab[band, ap.col[keep]] = ap.data[keep]                 # ab[k, j] = A[j + k, j] (permuted)
+        try:
+            cb = sla.cholesky_banded(ab, lower=True)           # cb[k, j] = L[j + k, j]
+        except np.linalg.LinAlgError as err:
+            raise ScenarioError(f"newmark: K_lin + M / (beta dt^2) is not positive definite ({err})") from None
+        self.up = np.ascontiguousarray(cb.T)                   # up[i, k] = L[i + k, i]
+        self.low = np.zeros((n, self.bandwidth + 1))           # low[i, k] = L[i, i - k]
+        for k in range(self.bandwidth + 1):
+            self.low[k:, k] = cb[k, :n - k]
+
+    def solve(self, b):
+        """``A^{-1} b`` for ``b`` (n,) or (n, F) (same units as ``b`` / ``A``), Fortran-ordered (n, F)."""
+        b2 = np.asarray(b, dtype=float)
+        b2 = b2.reshape(b2.shape[0], -1)
+        out = np.empty(b2.shape, order="F")
+        _band_solve(self.low, self.up, self.perm, b2, out, np.empty(b2.shape))
+        return out if np.ndim(b) == 2 else out[:, 0]
+
+
+@njit(cache=True, nogil=True)
+def _band_solve(low, up, perm, b, out, work):
+    """``out = A^{-1} b`` (n, F) from the banded ``L`` (:class:`BandedCholesky`'s ``low``, ``up``) of the
+    permuted ``A``: ``L y = b[perm]``, ``L^T u = y``, ``out[perm] = u``; ``work`` (n, F) C-ordered scratch,
+    the innermost loop over the F columns (each column its own operations, in the one order)."""
+    n, bw1 = low.shape
+    nf = b.shape[1]
+    for i in range(n):
+        pi = perm[i]
+        for f in range(nf):
+            work[i, f] = b[pi, f]
+        for k in range(1, min(bw1, i + 1)):
+            c = low[i, k]
+            for f in range(nf):
+                work[i, f] -= c * work[i - k, f]
+        d = low[i, 0]
+        for f in range(nf):
+            work[i, f] /= d
+    for i in range(n - 1, -1, -1):
+        for k in range(1, min(bw1, n - i)):
+            c = up[i, k]
+            for f in range(nf):
+                work[i, f] -= c * work[i + k, f]
+        d = up[i, 0]
+        pi = perm[i]
+        for f in range(nf):
+            work[i, f] /= d
+            out[pi, f] = work[i, f]
+
+
 class _NotConverged(ScenarioError):
     """Newton did not converge in a column: ``column`` and the last ``||dx|| / ||x||``."""
 
@@ -153,16 +244,21 @@ def _minus_g(s_dd, w, act, m, left, right, nodal, out):
 
 
 @njit(cache=True, nogil=True)
-def _active_solve(g, root, res, act, m, y):
-    """``y[:m] = (I + D G_aa D)^{-1} D res_a`` on the active bars ``act[:m]`` (D = ``root``), by LAPACK's
-    Cholesky (raises numpy's LinAlgError if the matrix is not positive definite)."""
+def _factor(g, root, act, m):
+    """The Cholesky factor ``L`` (m, m) of ``I + D G_aa D`` on the active bars ``act[:m]`` (D = ``root``),
+    by LAPACK (raises numpy's LinAlgError if the matrix is not positive definite)."""
     mat = np.empty((m, m))
     for i in range(m):
         ri = root[act[i]]
         for k in range(m):
             mat[i, k] = ri * g[act[i], act[k]] * root[act[k]]
         mat[i, i] += 1.0
-    low = np.linalg.cholesky(mat)                       # mat = L L^T
+    return np.linalg.cholesky(mat)                       # mat = L L^T
+
+
+@njit(cache=True, nogil=True)
+def _factor_solve(low, root, res, act, m, y):
+    """``y[:m] = (L L^T)^{-1} D res_a`` on the active bars ``act[:m]`` (D = ``root``, L from :func:`_factor`)."""
     for i in range(m):                                   # L v = D res_a
         v = root[act[i]] * res[act[i]]
         for j in range(i):
@@ -173,6 +269,17 @@ def _active_solve(g, root, res, act, m, y):
         for j in range(i + 1, m):
             v -= low[j, i] * y[j]
         y[i] = v / low[i, i]
+
+
+@njit(cache=True, nogil=True)
+def _same_set(act, m, held, hm):
+    """Whether the active bars ``act[:m]`` are the ones ``held[:hm]`` the factor was made on."""
+    if m != hm:
+        return False
+    for i in range(m):
+        if act[i] != held[i]:
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True)
@@ -203,6 +310,8 @@ def _column(zj, pj, zd, pd, left, right, s0, coef, g, s_dd, q, r, tol, max_iter,
     act, y = np.empty(nb, dtype=np.int64), np.empty(nb)
     nodal, rw, rw_prev, dw = np.empty(nd), np.zeros(nd), np.zeros(nd), np.empty(nb)
     both_act = np.empty(nb, dtype=np.int64)
+    low, root_f, held = np.zeros((1, 1)), np.zeros(nb), np.empty(nb, dtype=np.int64)   # the factor and its D, set
+    hm, fresh, size_prev = -1, True, 0.0               # hm = -1: no factor held; fresh: refactorise now
     ratio = 0.0
     for it in range(1, max_iter + 1):
         m = 0
@@ -217,12 +326,18 @@ def _column(zj, pj, zd, pd, left, right, s0, coef, g, s_dd, q, r, tol, max_iter,
         for b in range(nb):
             res[b] = sz[b] - s[b]
         _minus_g(s_dd, force, act, m, left, right, nodal, res)     # s_z - s - G F (F = 0 off the active bars)
+        reused = m > 0 and not fresh and _same_set(act, m, held, hm)
+        if m > 0 and not reused:                         # (modified Newton: the factor of the step's first
+            low = _factor(g, root, act, m)               # iteration while the active set holds and it contracts)
+            root_f[:] = root
+            held[:m] = act[:m]
+            hm = m
         if m > 0:
-            _active_solve(g, root, res, act, m, y)
+            _factor_solve(low, root_f, res, act, m, y)
         w[:] = 0.0
         for ia in range(m):
             a = act[ia]
-            w[a] = force[a] + root[a] * y[ia]
+            w[a] = force[a] + root_f[a] * y[ia]
         _nodal(w, act, m, left, right, nodal)
         rw[:] = np.dot(r, nodal)                         # R C w: B w = Q (R C w)
         if it == 1:                                      # x_0 = p: ||(z - p) - B w||, ref ||p||
@@ -250,6 +365,8 @@ def _column(zj, pj, zd, pd, left, right, s0, coef, g, s_dd, q, r, tol, max_iter,
         rw_prev[:] = rw
         size, ref = np.sqrt(size2), np.sqrt(ref2)
         ratio = size / max(ref, 1e-300)
+        fresh = reused and size > 0.1 * size_prev        # a reused factor that did not contract 10x
+        size_prev = size
         if size == 0.0 or size < tol * ref:
             xj[:] = zj - np.dot(q, rw)                   # x = z - Q (R C w)
             return it, 1, ratio

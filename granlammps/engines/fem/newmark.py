@@ -35,16 +35,18 @@ Solvers (``solver=``):
   solve and one (n, n_bars) product per iteration instead of a sparse LU
   (benchmarks/fem_step_cost.py).  Without bars it is one solve per step.
 
-* ``"bars"``: Newton in bar space (:mod:`~granlammps.engines.fem.bar_newton`): the same factorisation,
-  ``z = A^{-1} b`` ONE sparse solve per step (not per iteration), then Newton on the n_bars-dimensional
-  system ``s + G F(s) = C^T z + s0`` with ``x = z - B w`` formed once per step and the stopping test on
-  the whole ``x`` evaluated in bar space (a thin QR of ``A^{-1}`` on the bar dofs), compiled (numba)
-  column by column.  The iterates are the "schur"/"full" iterates up to round-off: on the 100 x 6
-  beam with the chain at 47.5 Hz (tol 1e-8, 2000 steps) the whole displacement history differs from
-  "schur" by 3.4e-13 of its largest value with the same 4034 Newton iterations, the 16 columns of a
-  44-51.5 Hz batch have the same counts and amplitudes to 4.3e-13 (benchmarks/fem_bar_newton.py).  A
-  chain at rest, precompressed or not, stays exactly at rest (nodal forces cancel exactly).
-  :func:`newmark` with "bars" is :func:`newmark_batch` with one column.
+* ``"bars"``: Newton in bar space (:mod:`~granlammps.engines.fem.bar_newton`): ``A`` factorised once
+  (banded Cholesky in the reverse Cuthill-McKee order), ``z = A^{-1} b`` ONE solve per step (not per
+  iteration), then modified Newton on the n_bars-dimensional system ``s + G F(s) = C^T z + s0`` with
+  ``x = z - B w`` formed once per step and the stopping test on the whole ``x`` evaluated in bar space
+  (a thin QR of ``A^{-1}`` on the bar dofs), compiled (numba) column by column.  The iterates are the
+  "schur"/"full" iterates up to round-off: on the 100 x 6 beam with the chain at 47.5 Hz (tol 1e-8,
+  2000 steps) the whole displacement history differs from "schur" by 1.6e-9 of its largest value
+  (the two factorisations' round-off, amplified by the run: SuperLU and the banded one each differ from a
+  dense Cholesky by ~1e-8; 3.4e-13 when both used SuperLU) with the same 4034 Newton iterations; the 16
+  columns of a 44-51.5 Hz batch have the same counts and amplitudes to 6.1e-10
+  (benchmarks/fem_bar_newton.py).  A chain at rest, precompressed or not, stays exactly at rest (nodal
+  forces cancel exactly).  :func:`newmark` with "bars" is :func:`newmark_batch` with one column.
 
 Many load histories at once (:func:`newmark_batch`, solver "bars" (default) or "schur"): F runs of one system (a
 frequency sweep's points) as the F columns of (n, F) states.  Per Newton iteration one
@@ -54,10 +56,9 @@ column is the single run's, so every column is its :func:`newmark` run bit for b
 (tests/test_fem_batch.py).  On the 100 x 6 beam with the chain a point of a 16-frequency batch costs
 1/2.4 of a single run, of a 4-frequency batch 1/1.8 (benchmarks/fem_sweep_cost.py, 2000 steps): the
 solve is shared, the per-column ``B u`` product and small Cholesky solve are not.  With "bars" a point
-of a 16-frequency batch costs 1/3.4-1/3.8 of a single "schur" run and 1/1.5-1/1.6 of a "schur" batch
-point (CPU time, 2000 steps, two runs of benchmarks/fem_bar_newton.py on a shared 2-core machine): per
-step and column about 0.13 ms of compiled Newton, 0.05 ms of sparse solve and 0.02 ms of NumPy
-updates.  Its columns are single "bars" runs bit for bit (tests/test_fem_bar_newton.py).
+of a 16-frequency batch costs about half of a "schur" batch point (benchmarks/fem_bar_newton.py, CPU time,
+2000 steps, shared 2-core machine; a step of 16 columns 1.86 ms, of which ~0.64 ms the ``Q`` products,
+0.37 ms the banded solve, ~0.5 ms the NumPy updates of this module).  Its columns are single "bars" runs bit for bit (tests/test_fem_bar_newton.py).
 
 Note: the criterion is relative to the whole displacement, so on a problem
 whose rigid motion dwarfs the deformation (a struck free chain) it is coarse.
