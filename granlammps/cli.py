@@ -137,6 +137,7 @@ def cmd_reproduce(args) -> int:
 
         require(args.full, "--record", "with --full (quick results are not recorded)", "quick")
     comm = _comm()
+    start = records.git_state() if args.record and comm.rank == 0 else None   # the code the run starts from
     folder = run_experiment(args.id, mode="full" if args.full else "quick", out=args.out, seed=args.seed,
                             comm=comm, realizations=args.realizations, group_size=args.group_size,
                             progress=False if args.quiet else None)
@@ -149,7 +150,7 @@ def cmd_reproduce(args) -> int:
             print(f"{args.id}: {e['runs']} run(s), " + _drift_line(e["max_drift"], max(e["tol"]), e["flagged"]))
     if args.record and comm.rank == 0:
         path = records.record(folder / "result.json", _command(args, comm.size), ranks=comm.size, folder=args.records,
-                              note=args.note)
+                              note=args.note, state=start)
         print(f"{args.id}: recorded in {path}", flush=True)
     return 0
 

@@ -70,6 +70,22 @@ def test_full_run_is_recorded_with_command_commit_date_machine(tmp_path, stub):
     assert [p.name for p in path.parent.iterdir()] == [path.name] and path.stat().st_mode & 0o777 == 0o644
 
 
+def test_record_names_the_commit_the_run_started_from(tmp_path, stub, monkeypatch):
+    # a long run keeps the code it imported: the record names the state at its start, and says so when
+    # the tree has moved on by its end
+    assert _reproduce(tmp_path, "--full") == 0
+    monkeypatch.setattr(records, "git_state", lambda: ("b" * 40, False))
+    path = records.record(tmp_path / "out" / EID / "result.json", "granlammps reproduce x --full",
+                          folder=tmp_path / "rec", state=("a" * 40, True))
+    rec = json.loads(path.read_text())["recorded"]
+    assert rec["commit"] == "a" * 40 and rec["code_modified"] is True
+    assert rec["code_changed_during_run"] == {"commit_at_end": "b" * 40, "code_modified_at_end": False}
+    path = records.record(tmp_path / "out" / EID / "result.json", "granlammps reproduce x --full",
+                          folder=tmp_path / "rec", state=("b" * 40, False))
+    rec = json.loads(path.read_text())["recorded"]
+    assert rec["commit"] == "b" * 40 and "code_changed_during_run" not in rec
+
+
 def test_record_command_reruns_with_the_options_of_the_record(tmp_path, stub):
     assert _reproduce(tmp_path, "--full", "--seed", "7", "--realizations", "4,0.6=15", "--record") == 0
     first = records.load(EID, tmp_path / "rec")["recorded"]

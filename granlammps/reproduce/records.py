@@ -86,17 +86,22 @@ def load_all(folder: str | Path = RECORDS) -> dict[str, dict]:
 
 
 def record(result_json: str | Path, command: str, ranks: int = 1, folder: str | Path = RECORDS,
-           note: str | None = None) -> Path:
+           note: str | None = None, state: tuple | None = None) -> Path:
     """Copy a ``--full`` run's ``result.json`` to ``folder/<id>.json`` (atomically) with the command that
     reproduces it, the commit, the date, the machine (cores, ``ranks``), the run's wall time [s] and
-    ``note`` (e.g. what shared the machine).  Refuses a quick result."""
+    ``note`` (e.g. what shared the machine).  ``state``: :func:`git_state` when the run started (the
+    commit it ran; default: now); if the tree differs now, the record says so (``code_changed_during_run``
+    and the commit at the end).  Refuses a quick result."""
     doc = json.loads(Path(result_json).read_text())
     require(doc.get("mode") == "full", "--record", "a --full run (quick results are not recorded)", doc.get("mode"))
     require(doc.get("id") in DESCRIPTIONS, "record id", "an id of the catalog", doc.get("id"))
-    commit, modified = git_state()
+    end = git_state()
+    commit, modified = end if state is None else state
     stamp = {"command": command, "commit": commit, "code_modified": modified,
              "finished_utc": datetime.now(timezone.utc).replace(microsecond=0).isoformat(),
              "machine": machine(ranks), "wall_s": doc.get("wall_s")}
+    if state is not None and tuple(state) != tuple(end):
+        stamp["code_changed_during_run"] = {"commit_at_end": end[0], "code_modified_at_end": end[1]}
     if note:
         stamp["note"] = note
     folder = Path(folder)

@@ -272,8 +272,7 @@ def _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, new
                                 f"step {step} (t = {t:.6g} s); last ||dd||/||d|| = {size / max(ref, 1e-300):.3g}"
                                 f" (tol {tol:g}): reduce dt or raise max_iter")
         stats["steps"], stats["iterations"] = step, stats["iterations"] + it
-        a_new = (x - history) / (beta * dt * dt)
-        v = v + dt * ((1.0 - gamma) * a + gamma * a_new)
+        a_new, v = _corrected(x, history, a, v, dt, beta, gamma)
         d, a = x, a_new
         yield t, d, v, a
 
@@ -442,8 +441,7 @@ def _batch_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol,
                                 f"step {step} (t = {t:.6g} s) for column {j} (of {columns}) (tol {tol:g}): "
                                 "reduce dt or raise max_iter")
         stats["steps"] = step
-        a_new = (x - history) / (beta * dt * dt)
-        v = v + dt * ((1.0 - gamma) * a + gamma * a_new)
+        a_new, v = _corrected(x, history, a, v, dt, beta, gamma)
         d, a = x, a_new
         yield t, d, v, a
 
@@ -452,6 +450,13 @@ def _converged(delta: np.ndarray, x_old: np.ndarray, tol: float) -> bool:
     """:func:`_steps`' stopping test on one column: ``||delta|| == 0`` or ``||delta|| < tol ||x_old||``."""
     size, ref = np.linalg.norm(delta), np.linalg.norm(x_old)
     return bool(size == 0.0 or size < tol * ref)
+
+
+def _corrected(x, history, a, v, dt: float, beta: float, gamma: float):
+    """Newmark's update of a step solved for ``x`` [m]: ``(a_{n+1}, v_{n+1})`` [m/s^2, m/s] from the
+    step's ``history`` ``d_n + dt v_n + (1/2 - beta) dt^2 a_n`` [m] and ``a_n``, ``v_n``."""
+    a_new = (x - history) / (beta * dt * dt)
+    return a_new, v + dt * ((1.0 - gamma) * a + gamma * a_new)
 
 
 def _initial_accelerations(k, mass, bars, f0, d):
@@ -482,8 +487,7 @@ def _bars_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, 
                                 f"||dd||/||d|| = {err.ratio:.3g} (tol {tol:g}): reduce dt or raise max_iter") from None
         stats["steps"] = step
         stats["iterations"] += its
-        a_new = (x - history) / (beta * dt * dt)
-        v = v + dt * ((1.0 - gamma) * a + gamma * a_new)
+        a_new, v = _corrected(x, history, a, v, dt, beta, gamma)
         d, a = x, a_new
         yield t, d, v, a
 
