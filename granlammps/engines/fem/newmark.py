@@ -256,9 +256,8 @@ def _steps(k, mass, bars, load, dt, steps, d, v, beta, gamma, tol, max_iter, new
     while steps is None or step < steps:
         step += 1
         t = step * dt
-        history = d + dt * v + (0.5 - beta) * dt * dt * a      # d_n + dt v_n + (1/2 - beta) dt^2 a_n
+        history, x = _predicted(d, v, a, dt, beta)
         newton.start(external(t), history)
-        x = d + dt * v + 0.5 * dt * dt * a
         for it in range(1, max_iter + 1):
             x_old = x
             x, delta = newton.iterate(x_old)
@@ -419,9 +418,9 @@ def _batch_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol,
     while steps is None or step < steps:
         step += 1
         t = step * dt
-        history = d + dt * v + (0.5 - beta) * dt * dt * a
+        history, predicted = _predicted(d, v, a, dt, beta)
         newton.start(external(t), history)
-        x = np.asfortranarray(d + dt * v + 0.5 * dt * dt * a)
+        x = np.asfortranarray(predicted)
         todo = np.arange(columns)
         for it in range(1, max_iter + 1):
             x_old = x[:, todo]
@@ -452,6 +451,12 @@ def _converged(delta: np.ndarray, x_old: np.ndarray, tol: float) -> bool:
     return bool(size == 0.0 or size < tol * ref)
 
 
+def _predicted(d, v, a, dt: float, beta: float):
+    """A step's Newmark ``history`` ``d_n + dt v_n + (1/2 - beta) dt^2 a_n`` and Newton's starting point, the
+    constant-acceleration predictor ``d_n + dt v_n + dt^2 a_n / 2`` [m], from ``d_n``, ``v_n``, ``a_n``."""
+    return d + dt * v + (0.5 - beta) * dt * dt * a, d + dt * v + 0.5 * dt * dt * a
+
+
 def _corrected(x, history, a, v, dt: float, beta: float, gamma: float):
     """Newmark's update of a step solved for ``x`` [m]: ``(a_{n+1}, v_{n+1})`` [m/s^2, m/s] from the
     step's ``history`` ``d_n + dt v_n + (1/2 - beta) dt^2 a_n`` [m] and ``a_n``, ``v_n``."""
@@ -477,10 +482,10 @@ def _bars_steps(k, mass, bars, external, f0, dt, steps, d, v, beta, gamma, tol, 
     while steps is None or step < steps:
         step += 1
         t = step * dt
-        history = d + dt * v + (0.5 - beta) * dt * dt * a
+        history, predicted = _predicted(d, v, a, dt, beta)
         newton.start(external(t), history)
         try:
-            x, its = newton.solve(d + dt * v + 0.5 * dt * dt * a, tol, max_iter)
+            x, its = newton.solve(predicted, tol, max_iter)
         except _NotConverged as err:
             raise ScenarioError(f"newmark: Newton did not converge in max_iter = {max_iter} iterations at "
                                 f"step {step} (t = {t:.6g} s), column {err.column} (of {d.shape[1]}); last "
