@@ -192,11 +192,6 @@ class Recorder:
                            self.rpc[b], fsrc, out.get("peak_contact_force", flat)[b],
                            out.get("peak_contact_force_time", flat)[b])
 
-    def reduction_steps(self) -> np.ndarray:
-        """Sorted steps at which some reduction records (the compiled loop returns to Python there)."""
-        parts = [self.sched[k] for k in REDUCTIONS if k in self.sched]
-        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
-
     def kernel_args(self) -> tuple:
         """The recording arguments of the compiled loop (dummies for what is not requested): the peak tuple
         (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c,
