@@ -35,7 +35,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from granlammps.errors import ScenarioError, integer, one_of, refuse_unknown, require
+from granlammps.errors import ScenarioError, integer, one_of, real, refuse_unknown, require
 from granlammps.observe.triggers import Every, Trigger, from_table
 
 #: the most values one history observer may record per member (8 GB of float64), checked before a run
@@ -212,14 +212,24 @@ class PeakContactForce(Observer):
 
     Contact c joins beads c and c + ``neighbour``: 1 the nearest-neighbour contacts, 2 the
     second-neighbour contacts of a nonlocal chain (the heavy-heavy contacts of the dimer chain (5.4)).
-    Chain engine only."""
+    Chain engine only.
+
+    ``stop_probe``, ``stop_reference`` (two of ``contacts``) and ``stop_fraction``: each chain's run ends at
+    the first peak sample at which the probe contact's peak force has reached ``stop_fraction`` x the
+    reference contact's (> 0): the leading wave has passed the reference contact, so its peaks (and those
+    of every contact before it) are the leading wave's, and the rest of the run would cost steps for
+    nothing.  Only with peak observers (the state after a chain's stop is not integrated);
+    then ``peak_contact_stop_time`` [s] is each chain's stop time (NaN: it ran to the end)."""
 
     trigger: Trigger = field(default_factory=lambda: Every(1))
     contacts: tuple[int, ...] = ()
     neighbour: int = 1
+    stop_probe: int | None = None
+    stop_reference: int | None = None
+    stop_fraction: float = 0.5
     kind: ClassVar[str] = "peak_contact_force"
     arrays: ClassVar[dict[str, str]] = {"peak_contact_force": "N", "peak_contact_force_time": "s",
-                                        "peak_contact_index": "1"}
+                                        "peak_contact_index": "1", "peak_contact_stop_time": "s"}
     history: ClassVar[bool] = False
 
     def __post_init__(self):
@@ -227,6 +237,19 @@ class PeakContactForce(Observer):
         require(len(self.contacts) >= 1, "observe.peak_contact_force.contacts", "at least one contact index")
         ok = isinstance(self.neighbour, (int, np.integer)) and not isinstance(self.neighbour, bool)
         require(ok and self.neighbour in (1, 2), "observe.peak_contact_force.neighbour", "1 or 2", self.neighbour)
+        pair = (self.stop_probe, self.stop_reference)
+        if pair != (None, None):
+            for name, c in zip(("stop_probe", "stop_reference"), pair):
+                require(c in self.contacts, f"observe.peak_contact_force.{name}", "one of contacts", c)
+            require(self.stop_probe != self.stop_reference, "observe.peak_contact_force.stop_probe",
+                    "a contact other than stop_reference", self.stop_probe)
+            real(self.stop_fraction, "observe.peak_contact_force.stop_fraction", "in (0, 1]", low=0.0,
+                 low_open=True, high=1.0)
+
+    @property
+    def stops(self) -> bool:
+        """True if each chain's run ends once the leading wave has passed ``stop_reference``."""
+        return self.stop_probe is not None
 
     def validate(self, span: Span) -> None:
         require(isinstance(self.trigger, Every), "observe.peak_contact_force", "sampled by every = k steps",

@@ -37,9 +37,10 @@ def run_chain(scene, count: int = 1, start: int | None = None, *, integrator: st
                        progress=progress, refine=refine, hermite=hermite, stats=stats)
     wall = time.perf_counter() - t0
     drift = stats.pop("energy_drift")
+    bead_steps = stats.pop("bead_steps")
     events = {"event_refinement": stats} if refine else {}
     prov = provenance("chain", scene.dt, scene.steps, wall, seed=scene.seed, integrator=INTEGRATORS[integrator],
-                      energy_drift=drift,
+                      energy_drift=drift, bead_steps_integrated=bead_steps,
                       batch=system.shape[0], beads=system.shape[1], law=law, peaks="hermite" if hermite else "samples",
                       **events, **extra)
     return Result(engine="chain", scene=scene.name, arrays=arrays, provenance=prov, units=units(observers))

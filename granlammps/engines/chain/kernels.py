@@ -90,11 +90,13 @@ def _snapshot(step, ptr, steps, ub, vb, u_out_b, v_out_b):
 
 
 @njit(cache=True, nogil=True)
-def _record(step, b, ptr, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t, hist):
+def _record(step, b, ptr, ub, vb, ab, hi, f, P, f2, m, dt, pk, tot, ke_t, hist):
     """Everything recorded at ``step`` of chain ``b`` inside the loop (f, f2, ab: forces and accelerations
-    at the step's state).  pk: the peak arguments (see :func:`run_steps`); hist: the histories'."""
+    at the step's state).  pk: the peak arguments (see :func:`run_steps`); hist: the histories'.  hi: the
+    active window's length (the peaks look at beads 0 ... hi - 1 only: past them nothing moves, their peaks
+    stay 0 and their Hermite rows keep the zeros they hold; histories and reductions see the whole chain)."""
     if (pk[2] or pk[5] or pk[7]) and step % pk[0] == 0:
-        _record_peaks(step, b, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t)
+        _record_peaks(step, b, ub[:hi], vb[:hi], ab[:hi], f, P, f2, m, dt, pk, tot, ke_t)
     vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out = hist[:9]
     _copy(step, ptr, 0, vel_steps, vel_idx, vb, vel_out[b])
     _copy(step, ptr, 1, cf_steps, cf_idx, f, cf_out[b])
@@ -141,9 +143,24 @@ def _records_at(step, ptr, peak_every, do_peaks, vel_steps, cf_steps, snap_steps
     return due or (ptr[2] < snap_steps.shape[0] and snap_steps[ptr[2]] == step)
 
 
+@njit(cache=True, nogil=True, **NO_RC)
+def last_moving(ub, vb, lo, hi):
+    """Index of the last bead in [lo, hi) whose displacement or velocity is not exactly 0, else lo - 1."""
+    for i in range(hi - 1, lo - 1, -1):
+        if ub[i] != 0.0 or vb[i] != 0.0:
+            return i
+    return lo - 1
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _passed(peak_c, qr, qp, fraction):
+    """The stop rule of ``PeakContactForce.stop_probe``: has the probe's peak reached fraction x the reference's?"""
+    return peak_c[qp] >= fraction * peak_c[qr] and peak_c[qp] > 0.0
+
+
 @njit(cache=True, nogil=True)
-def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, law, dt, first_step, n_steps, last,
-              pk, hist, stats):
+def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, law, dt, first_step, n_steps,
+              last, pk, hist, stats):
     """Advance every chain of the batch (rows of u, v) by ``n_steps`` steps of scheme id ``scheme``
     (:mod:`~granlammps.engines.chain.schemes`), in place, recording at steps ``first_step ... first_step +
     n_steps - 1`` (and at the step after the last one if ``last``).
@@ -152,7 +169,12 @@ def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, l
     law: (exact, G), the contact law (``ChainSystem.law_arrays``: None or True, and the (B, 6, .) geometry;
     P: :mod:`~granlammps.engines.chain.kernels_base`).
     ev: (refine, cap, M, g, tol) of the contact-event refinement (:mod:`~granlammps.engines.chain.events`);
-    stats: (B, 3) its counters.  pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc,
+    stats: (B, 4) its counters and (column 3) the bead-steps integrated, the window's length summed over steps.  window: (B,) the active window's margin R in beads (0: off; see
+    :func:`granlammps.engines.chain.window.margins`): a step integrates only beads 0 ... z + R, z the last bead
+    that moves at the step's start; the beads past it are at rest, exactly, and stay so (bit-identical).
+    halt: (on, qr, qp, fraction, stop_step) (``Recorder.halt_args``): chain b stops at the first step at which
+    its peak force at contact position qp has reached fraction x that at qr (> 0); stop_step[b] is set to
+    that step (chains with stop_step >= 0 on entry have stopped in an earlier call and are skipped).  pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc,
     pc_idx, pc_second, peak_c, peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
     state, :mod:`~granlammps.engines.chain.hermite`); hist: (vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
     cf_out, snap_steps, u_out, v_out, red), red being the reductions' tuple (energy, virial, momentum and
@@ -171,23 +193,39 @@ def run_steps(scheme, fsal, ev, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, l
     stop = n_steps + 1 if last else n_steps
     do_peaks = pk[2] or pk[5] or pk[7]
     for b in range(B):
+        if halt[0] and halt[4][b] >= 0:
+            continue
         ub, vb, ab, mb = u[b], v[b], a[b], m[b]
         P = (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], law[0], law[1][b])
         ptr = _start(first_step, hist[0], hist[3], hist[6])
+        R = window[b]
+        z = n - 1
+        if R > 0:  # forces past the window are those of beads at rest: 0 (f, f2 are shared by the chains)
+            f[:] = 0.0
+            f2[:] = 0.0
+            z = last_moving(ub, vb, 0, n)
         if fsal and (_records_at(first_step, ptr, pk[0], do_peaks, hist[0], hist[3], hist[6])
                      or reductions.due_at(first_step, b, hist[9])):
             accel(ub, P, f, f2, w[0])  # forces at the first step's state (a is given)
         for j in range(stop):
             step = first_step + j
+            hi = min(n, z + 1 + R) if R > 0 else n
+            uw, vw, aw = ub[:hi], vb[:hi], ab[:hi]
             if not fsal:
-                accel(ub, P, f, f2, ab)
-            _record(step, b, ptr, ub, vb, ab, f, P, f2, mb, dt, pk, tot, ke_t, hist)
+                accel(uw, P, f, f2, aw)
+            _record(step, b, ptr, ub, vb, ab, hi, f, P, f2, mb, dt, pk, tot, ke_t, hist)
+            if halt[0] and _passed(pk[10][b], halt[1], halt[2], halt[3]):
+                halt[4][b] = step
+                break
             if j == n_steps:
                 break
+            stats[b, 3] += hi
             if refine:
-                refined_step(scheme, fsal, ub, vb, ab, dt, P, f, f2, w, save, th, kind, cap, M, g, tol, stats[b])
+                refined_step(scheme, fsal, uw, vw, aw, dt, P, f, f2, w, save, th, kind, cap, M, g, tol, stats[b])
             else:
-                scheme_step(scheme, ub, vb, ab, dt, P, f, f2, w)
+                scheme_step(scheme, uw, vw, aw, dt, P, f, f2, w)
+            if R > 0 and z < n - 1:
+                z = max(z, last_moving(ub, vb, z + 1, min(n, z + 1 + R)))
 
 
 @njit(cache=True, nogil=True)

@@ -97,7 +97,11 @@ class Recorder:
             self.out["peak_contact_index"] = self.pc
             self.out["peak_contact_force"] = np.zeros((B, len(self.pc)))
             self.out["peak_contact_force_time"] = np.zeros((B, len(self.pc)))
+            if o.stops:
+                self.out["peak_contact_stop_time"] = np.full(B, np.nan)
         self.do_pc = self.pc is not None
+        self.halt = _halt_rule(o, observers) if self.do_pc else None
+        self.stop_step = np.full(B, -1, np.int64)
         self.out.update(time_axes(observers, span))
         self._hermite_state()
 
@@ -124,9 +128,14 @@ class Recorder:
         return i
 
     def observe(self, step: int, u, v, forces) -> None:
-        """Everything due at ``step``; ``forces`` has just been evaluated at ``u``."""
+        """Everything due at ``step``; ``forces`` has just been evaluated at ``u``.  Chains that have stopped
+        (``PeakContactForce.stop_probe``) record nothing more; this step may stop some."""
         if (self.do_force or self.do_ke or self.do_pc) and step % self.peak_every == 0:
             self.peaks(step, u, v, forces)
+        if self.halt is not None:
+            qr, qp, frac = self.halt
+            pcf, live = self.out["peak_contact_force"], self.stop_step < 0
+            self.stop_step[live & (pcf[:, qp] >= frac * pcf[:, qr]) & (pcf[:, qp] > 0.0)] = step
         out = self.out
         if (i := self._due("velocity", step)) is not None:
             out["velocity"][:, i] = v[:, self.vb]
@@ -156,19 +165,21 @@ class Recorder:
         of chosen contacts' forces [N] (and their times [s]): the largest samples, then (``hermite``) the
         maxima between samples (:mod:`~granlammps.engines.chain.hermite`, the compiled loop's own code)."""
         out = self.out
+        live = (self.stop_step < 0)[:, None]
         if self.do_pc:
             f = (forces.f2 if self.pc_second else forces.f)[:, self.pc]
-            new = f > out["peak_contact_force"]
+            new = (f > out["peak_contact_force"]) & live
             out["peak_contact_force"][new] = f[new]
             out["peak_contact_force_time"][new] = step * self.dt
         tot = None
         if self.do_force:
             tot = forces.total_compressive()
-            new = tot > out["peak_force"]
+            new = (tot > out["peak_force"]) & live
             out["peak_force"][new] = tot[new]
             out["peak_force_time"][new] = step * self.dt
         if self.do_ke:
-            np.maximum(out["peak_ke"], 0.5 * self.s.masses * v * v, out=out["peak_ke"])
+            ke = 0.5 * self.s.masses * v * v
+            np.copyto(out["peak_ke"], np.maximum(out["peak_ke"], ke), where=live)
         if self.hermite:
             self._hermite_peaks(step, u, v, forces, tot)
 
@@ -182,7 +193,7 @@ class Recorder:
         no_idx = np.zeros(0, np.int64)
         if self._params is None:
             self._params = [s.params(b) for b in range(s.shape[0])]
-        for b in range(s.shape[0]):
+        for b in np.flatnonzero(self.stop_step < 0):
             P = self._params[b]
             fsrc = (f2 if self.do_pc and self.pc_second else forces.f)[b]
             hermite.sample(step, self.dt, u[b], v[b], forces.acc[b], P, s.masses[b], self.ring[b], self.rstep[b],
@@ -230,5 +241,25 @@ class Recorder:
         return (*steps, ptr, out.get("ke", row), out.get("pe", row), out.get("virial", row),
                 out.get("momentum", row), out.get("force_snapshot", np.zeros((B, 0, 0))), work)
 
+    def halt_args(self) -> tuple:
+        """The compiled loop's stop rule: (on, reference and probe positions in the contacts, fraction,
+        the (B,) stop steps it fills, -1 while running)."""
+        qr, qp, frac = self.halt if self.halt is not None else (0, 0, 1.0)
+        return self.halt is not None, qr, qp, float(frac), self.stop_step
+
     def arrays(self) -> dict[str, np.ndarray]:
+        if "peak_contact_stop_time" in self.out:
+            stopped = self.stop_step >= 0
+            self.out["peak_contact_stop_time"][stopped] = self.stop_step[stopped] * self.dt
         return self.out
+
+
+def _halt_rule(o: PeakContactForce, observers: tuple) -> tuple | None:
+    """(reference, probe positions in o.contacts, fraction) of o's stop rule, or None; refused when
+    another observer would need the state after a chain's stop."""
+    if not o.stops:
+        return None
+    others = [x.kind for x in observers if x.history]
+    require(not others, "observe.peak_contact_force.stop_probe", "only with peak observers (a stopped chain "
+            "is no longer integrated)", f"set, with {others}")
+    return o.contacts.index(o.stop_reference), o.contacts.index(o.stop_probe), o.stop_fraction

@@ -78,6 +78,8 @@ def loop(scheme: str, dt: float, steps: int, rec, forces: Forces, u, v, bar, ref
         if not fsal:
             a = forces(u).copy()
         rec.observe(step, u, v, forces)
+        if rec.halt is not None and np.all(rec.stop_step >= 0):
+            break  # every chain has stopped (its rows are not recorded any more; the compiled loop skips them)
         start = (u.copy(), v.copy(), a.copy()) if redo is not None else None
         a = step_fn(u, v, a, dt, forces)
         if redo is not None and redo(start, u, v, a, dt) and fsal:

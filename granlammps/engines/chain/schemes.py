@@ -43,8 +43,8 @@ BM6_STAGES = ((BM_B1, BM_A1), (BM_B2, BM_A2), (BM_B3, BM_A3), (BM_B4, BM_A3), (B
 @njit(cache=True, nogil=True, **NO_RC)
 def step_rk4(ub, vb, acc, h, P, f, f2, w):
     """Classical RK4 (acc = a(ub) in, unchanged).  w: work rows us, vs, sv, sa, a (5, n)."""
-    n = ub.shape[0]
-    us, vs, sv, sa, a = w[0], w[1], w[2], w[3], w[4]
+    n = ub.shape[0]  # the work rows cut to the chain's (active) length: stages evaluate forces on all of us
+    us, vs, sv, sa, a = w[0][:n], w[1][:n], w[2][:n], w[3][:n], w[4][:n]
     h2, h6 = 0.5 * h, h / 6.0
     for i in range(n):  # stage 2 state: u2, v2
         us[i] = ub[i] + h2 * vb[i]
@@ -71,7 +71,7 @@ def step_rk4(ub, vb, acc, h, P, f, f2, w):
 def step_rkn4(ub, vb, acc, h, P, f, f2, w):
     """Three-stage RKN4 (acc = k1 = a(ub) in, unchanged).  w rows: us, k2, k3."""
     n = ub.shape[0]
-    us, k2, k3 = w[0], w[1], w[2]
+    us, k2, k3 = w[0][:n], w[1][:n], w[2][:n]
     h2, h28, hh2, hh6, h6 = 0.5 * h, h * h / 8.0, 0.5 * h * h, h * h / 6.0, h / 6.0
     for i in range(n):
         us[i] = ub[i] + h2 * vb[i] + h28 * acc[i]

@@ -29,6 +29,7 @@ import numpy as np
 from granlammps.engines.chain import reference
 from granlammps.engines.chain.recorder import Recorder
 from granlammps.engines.chain.system import ChainSystem
+from granlammps.engines.chain.window import BEAD_STEPS
 from granlammps.errors import ScenarioError, require
 from granlammps.observe.observers import PeakForce, check_supported, find
 
@@ -43,12 +44,14 @@ _CHUNK = 100_000
 
 def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, integrator: str = "bm6",
               kernel: str = "auto", progress=None, refine: bool = False, hermite: bool = True,
-              stats: dict | None = None) -> dict[str, np.ndarray]:
+              window: bool = True, stats: dict | None = None) -> dict[str, np.ndarray]:
     """Integrate ``steps`` steps of size ``dt`` [s] from u = 0, v = system.v0.
 
     ``observers``: validated observers (:func:`granlammps.observe.observers.validate_all`); each records
     at its trigger's steps, step 0 being the initial state and step ``steps`` the state after the last
     step.  Returns their arrays (leading batch axis B) and time axes (:func:`~granlammps.observe.observers.time_axes`).
+    ``window``: the compiled loop integrates only the part of each chain that the wave has reached
+    (:mod:`~granlammps.engines.chain.window`; bit-identical, off only to measure what it saves).
     """
     require(dt > 0, "time.dt_s", "> 0 s", dt)
     require(steps >= 1, "time.steps", ">= 1", steps)
@@ -68,9 +71,9 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
     v = system.v0.copy()
     bar = _progress(steps, dt, progress, integrator)
     e0 = total_energy(system, u, v)
-    counters = np.zeros((system.shape[0], 3), np.int64)
+    counters = np.zeros((system.shape[0], 4), np.int64)  # events' REDONE, SUBSTEPS, CAPPED; window.BEAD_STEPS
     if kernel == "numba":
-        _compiled(system, dt, steps, integrator, rec, u, v, bar, refine, counters)
+        _compiled(system, dt, steps, integrator, rec, u, v, bar, refine, window, counters)
     else:
         from granlammps.engines.chain import events, reference_loops
 
@@ -78,7 +81,9 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
         ev = (events.CAP, events.GRADE_M, float(events.GRADE_G), _event_tol(system, dt)) if refine else None
         st = reference_loops.loop(integrator, dt, steps, rec, forces, u, v, bar, ev)
         if st is not None:
-            counters[:] = st
+            counters[:, :3] = st
+        taken = np.where(rec.stop_step >= 0, rec.stop_step, steps)
+        counters[:, BEAD_STEPS] = system.shape[1] * taken
         forces(u)
         rec.observe(steps, u, v, forces)
     if bar is not None:
@@ -90,7 +95,7 @@ def integrate(system: ChainSystem, dt: float, steps: int, observers: tuple, *, i
 
         stats["energy_drift"] = relative_drift(e0, total_energy(system, u, v))
         stats.update(steps_redone=int(counters[:, REDONE].sum()), substeps=int(counters[:, SUBSTEPS].sum()),
-                     steps_over_cap=int(counters[:, CAPPED].sum()))
+                     steps_over_cap=int(counters[:, CAPPED].sum()), bead_steps=int(counters[:, BEAD_STEPS].sum()))
     return rec.arrays()
 
 
@@ -102,11 +107,12 @@ def total_energy(system: ChainSystem, u: np.ndarray, v: np.ndarray) -> np.ndarra
 
 
 def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: Recorder, u, v, bar,
-              refine: bool, counters) -> None:
+              refine: bool, window: bool, counters) -> None:
     """The compiled loop, returning to Python only at its end (and every ``_CHUNK`` steps for a bar):
     every observer, reductions included, records inside it (:mod:`~granlammps.engines.chain.reductions`)."""
     from granlammps.engines.chain import events, kernels
     from granlammps.engines.chain.schemes import SCHEMES
+    from granlammps.engines.chain.window import margins
 
     s = system
     scheme, _, fsal = SCHEMES[integrator]
@@ -114,13 +120,15 @@ def _compiled(system: ChainSystem, dt: float, steps: int, integrator: str, rec: 
     common = (s.masses, forces.inv_m, s.k, s.delta0, forces.has2, forces.k2, forces.d02, s.end_load, forces.law,
               float(dt))
     pk, hist = rec.kernel_args()
+    halt = rec.halt_args()
     ev = (bool(refine), events.CAP, events.GRADE_M, float(events.GRADE_G), _event_tol(s, dt))
+    win = margins(s, integrator, refine) if window else np.zeros(s.shape[0], np.int64)
     parts = [[0, steps]] + ([np.arange(0, steps, _CHUNK)] if bar is not None else [])
     cuts = np.unique(np.concatenate(parts).astype(np.int64))
     a = forces(u).copy() if fsal else np.zeros(s.shape)
     for s0, s1 in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
         last = s1 == steps
-        kernels.run_steps(scheme, fsal, ev, u, v, a, *common, s0, s1 - s0, last, pk, hist, counters)
+        kernels.run_steps(scheme, fsal, ev, win, halt, u, v, a, *common, s0, s1 - s0, last, pk, hist, counters)
         if bar is not None:
             bar.update(s1 - s0)
 
