@@ -237,3 +237,31 @@ def test_lammps_crystal_shows_the_solitary_wave_and_the_maximum_decay(tmp_path):
     for case in ("solitary_wave", "max_decay"):
         assert abs(lam[case] - ch[case]) < 0.01
         assert v["max_rel_diff_velocity"][case] < 0.03
+
+
+def test_work_is_shared_heaviest_first_to_the_least_loaded_rank():
+    from granlammps.reproduce.dimer_scan import share
+
+    costs = [5.0, 1.0, 4.0, 3.0, 3.0, 2.0]
+    parts = [share(costs, r, 2) for r in range(2)]
+    assert sorted(parts[0] + parts[1]) == list(range(6))  # every unit once
+    loads = [sum(costs[j] for j in p) for p in parts]
+    assert loads == [9.0, 9.0]  # 5 | 4, 3 | 3, 2 | 1 ... : LPT balances this set exactly
+    assert share(costs, 0, 1) == list(range(6))
+    assert share([], 1, 3) == []
+
+
+def test_scanner_integrates_each_eps_once(tmp_path):
+    # a refinement bracket's ends are grid points: read again, not integrated again, with the same numbers
+    from granlammps.reproduce import Context
+    from granlammps.reproduce.dimer_scan import FAMILY, Scanner
+    from granlammps.scene.files import sizes
+
+    sz = dict(sizes(FAMILY, "quick", "dimer-eps-scan"), n=120, monitor=[20, 80], duration_guess=500.0)
+    scan = Scanner(Context(id="dimer-eps-scan", mode="quick", seed=1, out=tmp_path / "x"), sz, 0.6436)
+    F1, T1 = scan.amplitudes([0.3, 0.5])
+    assert scan.chains == 2
+    F2, T2 = scan.amplitudes([0.5, 0.3, 0.3])
+    assert scan.chains == 2 and np.array_equal(F2, F1[[1, 0, 0]]) and np.array_equal(T2, T1[[1, 0, 0]])
+    fresh = Scanner(Context(id="dimer-eps-scan", mode="quick", seed=1, out=tmp_path / "y"), sz, 0.6436)
+    assert np.array_equal(fresh.amplitudes([0.5])[0], F1[[1]])  # alone in its batch: the same peaks

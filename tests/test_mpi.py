@@ -111,8 +111,8 @@ def test_groups_of_one_rank_run_two_members_at_once_and_restart_only_what_is_mis
 
 
 def test_dimer_map_split_over_two_ranks_gives_the_one_rank_map(tmp_path):
-    # each rank scans its share of the alphas with its own chain batches; gathered, the map is the one
-    # rank's, number for number (the chain engine is deterministic), and only rank 0 writes
+    # the ranks share the grid's batches, then the brackets (dimer_map's two phases); gathered, the map is
+    # the one rank's, number for number (each chain's peaks depend on its own eps only), and only rank 0 writes
     for out, ranks in (("one", 1), ("two", 2)):
         proc = granlammps("reproduce", "dimer-sw-map", "--quick", "--out", tmp_path / out, ranks=ranks)
         assert proc.returncode == 0, proc.stderr

@@ -5,8 +5,10 @@ integrated for a whole vector of eps at once: members are grouped by their own
 dt-rule step on a 2^(1/4) ladder (:func:`granlammps.scene.batch.by_step`) and each
 group is one :class:`~granlammps.scene.batch.Batch`, observing only the peak
 forces of the heavy-heavy contacts 100-102 and 500-502 (and a probe contact
-past them that says whether the leading wave has passed bead 502; a group whose
-wave has not is run again for longer).  Solitary waves are the local minima of
+past them that says whether the leading wave has passed bead 502: each chain
+stops there, ``PeakContactForce.stop_probe``, and a group in which some wave has
+not passed is run again for longer).  The chain engine integrates only the beads
+the wave has reached (:mod:`granlammps.engines.chain.window`).  Solitary waves are the local minima of
 the amplitude loss 1 - F(500)/F(100) over eps, refined by batched grid rounds
 (:func:`granlammps.analysis.minima.refine_minima`); the maximum-decay cases the
 minima of F(500) between two solitary waves.  Forces in units of K1 R1^(3/2):
@@ -17,6 +19,7 @@ from __future__ import annotations
 import functools
 import time
 import warnings
+from dataclasses import replace
 
 import numpy as np
 
@@ -52,6 +55,10 @@ RUN_KEYS = ("n", "v0", "monitor", "probe_offset", "duration_guess", "levels_per_
             "refine_events")
 
 
+#: the leading wave has passed the far monitored contact once the probe's peak is this fraction of its peak
+PASSED_FRACTION = 0.5
+
+
 def chain_options(sz: dict) -> dict:
     """The chain engine's scheme options a sizes table sets (``integrator``, ``refine_events``); the
     engine's defaults for those it leaves out."""
@@ -74,9 +81,12 @@ class Scanner:
         m0, m1 = sz["monitor"]
         self.contacts = (m0, m1, m1 + sz["probe_offset"])
         self.chains = self.bead_steps = 0
+        self.memo: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # eps -> (F, T) (2,) each
 
     def scene(self, eps: float, duration: float, dt: float | None = None):
-        obs = (PeakContactForce(Every(1), contacts=self.contacts, neighbour=2),)
+        # each chain stops once the leading wave has passed the far monitored contact (wave_passed's rule)
+        obs = (PeakContactForce(Every(1), contacts=self.contacts, neighbour=2, stop_probe=self.contacts[2],
+                                stop_reference=self.contacts[1], stop_fraction=PASSED_FRACTION),)
         with warnings.catch_warnings():
             # dt_fraction above the rule's 0.01 is the sizes file's measured choice (benchmarks/README.md,
             # dimer_convergence.py): not worth a warning per member
@@ -84,31 +94,53 @@ class Scanner:
             return dimer_scene(eps, self.alpha, self.sz["n"], self.sz["v0"], duration, dt, observers=obs)
 
     def amplitudes(self, eps) -> tuple[np.ndarray, np.ndarray]:
-        """(F (E, 2) peak forces at the two monitored contacts, T (E, 2) their times) for ``eps`` (E,)."""
+        """(F (E, 2) peak forces at the two monitored contacts, T (E, 2) their times) for ``eps`` (E,).
+        Each eps is integrated once: a chain's peaks depend on its own eps only (its step, on the ladder
+        anchored at 1, and its stop are its own), so an eps met again (a refinement bracket's ends are grid
+        points) is read from ``memo``, the same numbers."""
         eps = np.asarray(eps, float)
-        F, T = np.zeros((eps.size, 2)), np.zeros((eps.size, 2))
+        new = np.array([e for e in np.unique(eps) if float(e) not in self.memo])
+        for dt, idx in self.groups(new):
+            self.run_group(new[idx], dt)
+        F = np.array([self.memo[float(e)][0] for e in eps]).reshape(-1, 2)
+        T = np.array([self.memo[float(e)][1] for e in eps]).reshape(-1, 2)
+        return F, T
+
+    def groups(self, eps) -> list[tuple[float, np.ndarray]]:
+        """The batches that integrate ``eps``: (dt, indices into eps), largest step first.  Members are
+        grouped by their own dt-rule step on a ladder anchored at 1 (tau), so a member's step does not
+        depend on the other members."""
+        eps = np.asarray(eps, float)
+        if eps.size == 0:
+            return []
         fraction = self.sz.get("dt_fraction", 0.01)
         dts = [suggest_dt(self.scene(e, 1.0).contact_table(), fraction) for e in eps]
-        # a ladder anchored at 1 (tau): a member's step depends on its own dt only, not on the other members
-        for dt, idx in sorted(by_step(dts, self.sz["levels_per_octave"], anchor=1.0).items(), reverse=True):
-            res = self._group(eps[idx], dt)
-            F[idx], T[idx] = res["peak_contact_force"][:, :2], res["peak_contact_force_time"][:, :2]
-        return F, T
+        return sorted(by_step(dts, self.sz["levels_per_octave"], anchor=1.0).items(), reverse=True)
+
+    def run_group(self, eps: np.ndarray, dt: float) -> None:
+        """Integrate (or reload from the cache) one batch and keep its members' peaks in ``memo``."""
+        res = self._group(np.asarray(eps, float), dt)
+        for e, f, t in zip(eps, res["peak_contact_force"][:, :2], res["peak_contact_force_time"][:, :2]):
+            self.memo[float(e)] = (f.copy(), t.copy())
 
     def _group(self, eps: np.ndarray, dt: float) -> Result:
         """One batch of members sharing ``dt``, run until the leading wave has passed the far contact."""
 
         def run_for(duration: float) -> Result:
             batch = Batch([self.scene(e, duration, dt) for e in eps], name="dimer-scan")
+            res = run(batch, "chain", progress=self.ctx.progress, **chain_options(self.sz))
             self.chains += len(eps)
-            self.bead_steps += len(eps) * self.sz["n"] * batch.steps
-            return run(batch, "chain", progress=self.ctx.progress, **chain_options(self.sz))
+            self.bead_steps += res.provenance["bead_steps_integrated"]  # the windows' lengths, to each stop
+            return res
 
         def needed(res: Result, duration: float):
             F, T = res["peak_contact_force"], res["peak_contact_force_time"]
-            return None if wave_passed(F[:, 2], F[:, 1], T[:, 2], duration).all() else 1.5 * duration
+            passed = wave_passed(F[:, 2], F[:, 1], T[:, 2], duration, PASSED_FRACTION)
+            return None if passed.all() else 1.5 * duration
 
-        key = f"{self.alpha!r}|{dt!r}|{eps.tobytes().hex()}|{[(k, self.sz.get(k)) for k in RUN_KEYS]!r}"
+        # "stops": runs that end at each chain's stop (the peaks of the two monitored contacts are those of
+        # the runs that went on to the group's duration, bit for bit; the probe's may be lower)
+        key = f"{self.alpha!r}|{dt!r}|{eps.tobytes().hex()}|{[(k, self.sz.get(k)) for k in RUN_KEYS]!r}|stops"
         return self.ctx.cached("dimer-scan", lambda: extend_until_reached(
             run_for, self.sz["duration_guess"], needed).result, key=key)
 
@@ -121,20 +153,31 @@ class Scanner:
         return self.amplitudes(eps)[0][:, 1]
 
 
+def sw_brackets(sz: dict, eps: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, list]:
+    """Grid indices of the solitary waves (minima of the loss) and their brackets (eps[i-1], eps[i+1])."""
+    loss = 1.0 - F[:, 1] / F[:, 0]
+    i_sw = local_minima(loss, sz["sw_prominence"], sz["sw_prominence_rel"])
+    return i_sw, [(eps[i - 1], eps[i + 1]) for i in i_sw]
+
+
+def refined(f, brackets: list, sz: dict) -> tuple[np.ndarray, np.ndarray, int]:
+    """:func:`~granlammps.analysis.minima.refine_minima` of ``f`` in ``brackets`` at the sizes' tolerance."""
+    if not brackets:
+        return np.zeros(0), np.zeros(0), 0
+    return refine_minima(f, brackets, sz["refine_tol"], sz["refine_points"])
+
+
 def solitary_waves(scan: Scanner, eps: np.ndarray, F: np.ndarray) -> dict:
     """Solitary-wave and maximum-decay eps from the grid (eps, F) and their refinement."""
     sz = scan.sz
     loss = 1.0 - F[:, 1] / F[:, 0]
-    i_sw = local_minima(loss, sz["sw_prominence"], sz["sw_prominence_rel"])
-    br = [(eps[i - 1], eps[i + 1]) for i in i_sw]
-    sw, sw_loss, n_sw = (refine_minima(scan.loss, br, sz["refine_tol"], sz["refine_points"]) if br
-                         else (np.zeros(0), np.zeros(0), 0))
+    i_sw, br = sw_brackets(sz, eps, F)
+    sw, sw_loss, n_sw = refined(scan.loss, br, sz)
     md_br = []
     for a, b in zip(i_sw[:-1], i_sw[1:]):
         j = a + 1 + int(np.argmin(F[a + 1:b, 1]))
         md_br.append((eps[j - 1], eps[j + 1]))
-    md, md_f, n_md = (refine_minima(scan.far_amplitude, md_br, sz["refine_tol"], sz["refine_points"]) if md_br
-                      else (np.zeros(0), np.zeros(0), 0))
+    md, md_f, n_md = refined(scan.far_amplitude, md_br, sz)
     return {"sw_eps": sw, "sw_loss": sw_loss, "sw_grid_eps": eps[i_sw], "max_decay_eps": md,
             "max_decay_amplitude": md_f, "refine_chains": n_sw + n_md, "loss": loss}
 
@@ -319,48 +362,113 @@ def dimer_asymptotic(ctx: Context) -> Report:
                   thesis={"SW1_eps": 0.008, "SW6_eps": 0.165})
 
 
-def _alpha_share(ctx: Context, alphas: list) -> list:
-    """The alphas this rank scans (round robin over the ranks of ``ctx.comm``)."""
-    rank, size = (0, 1) if ctx.comm is None else (ctx.comm.rank, ctx.comm.size)
-    return [a for j, a in enumerate(alphas) if j % size == rank]
+# --- dimer-sw-map ---------------------------------------------------------------------------------------
+# ``dimer-sw-map``: the solitary waves of the dimer chain (5.4) in (eps, alpha) (SPEC.md §5, Fig. 5.8).
+#
+# One eps scan per alpha (:class:`Scanner`), in two
+# phases that each spread their work over the MPI ranks by its cost:
+#
+# 1. **the grid**: every alpha's chain batches (members grouped by time step) are one
+#    pool of work units, each unit weighing members / dt (steps per unit time); the
+#    units go, heaviest first, to the rank with the least work so far
+#    (:func:`share`).  Results go to the shared cache (``<out>/cache``);
+# 2. **the refinement**: after a barrier every rank reads every alpha's grid (its own
+#    batches from memory, the others' from the cache), finds the solitary waves'
+#    brackets, and the brackets are shared out the same way (weight 1 / dt at the
+#    bracket); each rank refines its own, and the refined eps are gathered.
+#
+# Each bracket is refined on its own grid, whatever batch it shares, so the split
+# changes no number (tests/test_mpi.py).  Only the solitary waves are
+# refined: the map does not use the maximum-decay cases, so it does not compute them.
+
+
+def share(costs, rank: int, size: int) -> list[int]:
+    """Indices of the work units rank ``rank`` of ``size`` takes: heaviest first (ties by index), each to
+    the rank with the least total cost so far (longest-processing-time first; the same split on every rank)."""
+    load, mine = np.zeros(size), []
+    for j in sorted(range(len(costs)), key=lambda j: (-costs[j], j)):
+        r = int(np.argmin(load))
+        load[r] += costs[j]
+        if r == rank:
+            mine.append(j)
+    return sorted(mine)
+
+
+def _step_of(scan: Scanner, eps: float) -> float:
+    return suggest_dt(scan.scene(eps, 1.0).contact_table(), scan.sz.get("dt_fraction", 0.01))
+
+
+def _grid_phase(scans: dict, eps: np.ndarray, rank: int, size: int) -> None:
+    """Phase 1: this rank's share of every alpha's grid batches (members / dt as the weight)."""
+    units = [(a, dt, idx) for a, scan in scans.items() for dt, idx in scan.groups(eps)]
+    for j in share([len(idx) / dt for _, dt, idx in units], rank, size):
+        a, dt, idx = units[j]
+        scans[a].run_group(eps[idx], dt)
+
+
+def _refine_phase(scans: dict, eps: np.ndarray, sz: dict, rank: int, size: int) -> dict:
+    """Phase 2: every alpha's solitary-wave brackets from its grid; this rank refines its share.
+    Returns {(alpha, j): refined eps} for its brackets (j: the bracket's place in its alpha's list)."""
+    units = []
+    for a, scan in scans.items():
+        F, _ = scan.amplitudes(eps)  # the other ranks' batches come from the shared cache
+        units += [(a, j, br) for j, br in enumerate(sw_brackets(sz, eps, F)[1])]
+    mine = [units[j] for j in share([1.0 / _step_of(scans[a], 0.5 * sum(br)) for a, _, br in units], rank, size)]
+    out = {}
+    for a in scans:
+        todo = [(j, br) for b, j, br in mine if b == a]
+        if todo:
+            x, _, _ = refined(scans[a].loss, [br for _, br in todo], sz)
+            out.update({(a, j): float(e) for (j, _), e in zip(todo, x)})
+    return out
 
 
 @register("dimer-sw-map")
 def dimer_sw_map(ctx: Context) -> Report:
-    """Solitary waves in (eps, alpha): one eps scan per alpha, the alphas split over MPI ranks (each rank
-    scans its share with its own chain batches; the results are gathered on every rank), with the
-    material pairs of Fig. 5.8 placed by their handbook properties."""
-    from dataclasses import replace
-
+    """Solitary waves in (eps, alpha), the work split over MPI ranks in two phases (module docstring), with
+    the material pairs of Fig. 5.8 placed by their handbook properties."""
     from granlammps.build.equivalents import dimer_pair
     from granlammps.physics.materials import FIG_5_8_PAIRS, fig_5_8_pair
 
     sz = sizes(FAMILY, ctx.mode, "dimer-sw-map")
     grid = np.arange(sz["alpha_first"], sz["alpha_last"] + 1e-9, sz["alpha_step"])
     alphas = sorted({round(float(a), 6) for a in grid} | {round(float(sz["alpha_last"]), 6)})  # 0.1 .. 1.2, 1.28
+    comm = ctx.comm if ctx.comm is not None and ctx.comm.size > 1 else None
+    rank, size = (0, 1) if comm is None else (comm.rank, comm.size)
     local = replace(ctx, comm=None)  # per-rank caching: no collective inside the scans
     t0 = time.perf_counter()
-    mine = {}
-    for a in _alpha_share(ctx, alphas):
-        scan = Scanner(local, sz, a)
-        eps = eps_grid(sz)
-        F, _ = scan.amplitudes(eps)
-        sw = solitary_waves(scan, eps, F)
-        mine[a] = ([float(e) for e in sw["sw_eps"]], scan.chains, scan.bead_steps)
-    parts = [mine] if ctx.comm is None or ctx.comm.size == 1 else ctx.comm.allgather(mine)
-    found = {a: v for part in parts for a, v in part.items()}
+    eps = eps_grid(sz)
+    scans = {a: Scanner(local, sz, a) for a in alphas}
+    _grid_phase(scans, eps, rank, size)
+    if comm is not None:
+        comm.Barrier()
+    mine = _refine_phase(scans, eps, sz, rank, size)
+    counts = (sum(s.chains for s in scans.values()), sum(s.bead_steps for s in scans.values()))
+    parts = [(mine, counts)] if comm is None else comm.allgather((mine, counts))
+    found = {k: e for part, _ in parts for k, e in part.items()}
     wall = time.perf_counter() - t0
+    sw_by_alpha = [[found[k] for k in sorted(k for k in found if k[0] == a)] for a in alphas]
     pairs = {c: dict(zip(("eps", "alpha"), dimer_pair(*fig_5_8_pair(c)))) for c in FIG_5_8_PAIRS}
-    values = {"alpha": alphas, "sw_eps_by_alpha": [found[a][0] for a in alphas],
-              "chains_integrated": int(sum(found[a][1] for a in alphas)),
-              "bead_steps": int(sum(found[a][2] for a in alphas)), "wall_s": wall,
-              "ranks": 1 if ctx.comm is None else ctx.comm.size, "material_pairs": pairs,
+    values = {"alpha": alphas, "sw_eps_by_alpha": sw_by_alpha,
+              "chains_integrated": int(sum(c[0] for _, c in parts)),
+              "bead_steps": int(sum(c[1] for _, c in parts)), "wall_s": wall,
+              "ranks": size, "material_pairs": pairs,
               "eps_ranges": sz["eps_ranges"], "refine_tol": sz["refine_tol"]}
+    notes = [FORCE_NOTE, f"alpha {sz['alpha_first']} .. {sz['alpha_last']} step {sz['alpha_step']}; eps grid "
+             f"{sz['eps_ranges']}; solitary waves as in dimer-eps-scan, refined to {sz['refine_tol']}",
+             "material pairs: heavy big spheres, light intruders, R_s = (sqrt2 - 1) R_b, handbook values of "
+             "granlammps.physics.materials (sources cited there)",
+             "work: the grid's batches, then the brackets, shared over the ranks by cost (steps per unit time); "
+             "bead_steps counts what the chain engine integrated (each chain's active window, to its stop)"]
+    return Report(values=values, figures={"dimer-sw-map": _map_figure(alphas, sw_by_alpha, pairs)}, engine="chain",
+                  notes=notes, thesis={"sw_count_at_alpha_0.6436": 8})
+
+
+def _map_figure(alphas: list, sw_by_alpha: list, pairs: dict):
     fig, axes = new_figure(1, 1, width=6.0, height=4.0)
     ax = axes[0]
-    for j, a in enumerate(alphas):
-        ax.plot(found[a][0], [a] * len(found[a][0]), "o", color="C0", ms=3,
-                label="solitary waves of the chain (5.4)" if j == 0 else None)
+    for j, (a, sw) in enumerate(zip(alphas, sw_by_alpha)):
+        ax.plot(sw, [a] * len(sw), "o", color="C0", ms=3, label="solitary waves of the chain (5.4)" if j == 0 else None)
     for j, (code, p) in enumerate(pairs.items()):
         ax.plot(p["eps"], p["alpha"], "s", color="C3", ms=4, label="material pairs (heavy, light)" if j == 0 else None)
         ax.annotate(code, (p["eps"], p["alpha"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
@@ -373,12 +481,7 @@ def dimer_sw_map(ctx: Context) -> Report:
     ax.set_title("solitary waves of the dimer chain (dots) and material pairs heavy-light (squares)", fontsize=8)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    notes = [FORCE_NOTE, f"alpha {sz['alpha_first']} .. {sz['alpha_last']} step {sz['alpha_step']}; eps grid "
-             f"{sz['eps_ranges']}; solitary waves as in dimer-eps-scan, refined to {sz['refine_tol']}",
-             "material pairs: heavy big spheres, light intruders, R_s = (sqrt2 - 1) R_b, handbook values of "
-             "granlammps.physics.materials (sources cited there)"]
-    return Report(values=values, figures={"dimer-sw-map": fig}, engine="chain", notes=notes,
-                  thesis={"sw_count_at_alpha_0.6436": 8})
+    return fig
 
 
 @register("dimer-sw-profiles")
