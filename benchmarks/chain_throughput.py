@@ -12,6 +12,13 @@ shared), after a warm-up that compiles the kernel.
 Runs go through ``granlammps.run`` (a batch is an Ensemble of the chain, run as
 one batch).  Writes out/chain_throughput.json: bead_steps_per_s[case] for the
 compiled path (the default), and the NumPy reference and the ratio beside it.
+
+Two rates for the compiled path: ``bead_steps_per_s`` counts every bead of the
+chain at every step (N x steps / wall: what a run of that size costs), and
+``integrated_bead_steps_per_s`` only the beads the kernel integrated (its active
+window, engines/chain/window.py: the beads the wave has not reached are skipped,
+bit-identically), the kernel's own arithmetic rate.  The NumPy reference integrates
+every bead.
 """
 from __future__ import annotations
 
@@ -52,10 +59,10 @@ def measure(target, shape, steps, kernel, repeats, integrator="rk4"):
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        granlammps.run(timed, "chain", kernel=kernel, integrator=integrator, progress=False)
+        res = granlammps.run(timed, "chain", kernel=kernel, integrator=integrator, progress=False)
         best = min(best, time.perf_counter() - t0)
     B, N = shape
-    return B * N * steps / best
+    return B * N * steps / best, res.provenance["bead_steps_integrated"] / best
 
 
 def main(argv=None):
@@ -68,18 +75,20 @@ def main(argv=None):
     args.out.mkdir(parents=True, exist_ok=True)
     warm, shape = batch(1, 10)
     measure(warm, shape, 10, "numba", 1, args.integrator)  # compile (or load) the kernel
-    result = {"mode": mode, "integrator": args.integrator, "goal_bead_steps_per_s": GOAL, "bead_steps_per_s": {}, "numpy_bead_steps_per_s": {},
-              "speedup_over_numpy": {}, "steps": {}}
+    result = {"mode": mode, "integrator": args.integrator, "goal_bead_steps_per_s": GOAL, "bead_steps_per_s": {},
+              "integrated_bead_steps_per_s": {}, "numpy_bead_steps_per_s": {}, "speedup_over_numpy": {}, "steps": {}}
     for name, (B, N) in CASES.items():
         target, shape = batch(B, N)
         steps = max(10, int(WORK[mode] / (B * N)))
-        fast = measure(target, shape, steps, "numba", 3, args.integrator)
-        ref = measure(target, shape, max(10, steps // 20), "numpy", 2, args.integrator)
+        fast, kernel_rate = measure(target, shape, steps, "numba", 3, args.integrator)
+        ref, _ = measure(target, shape, max(10, steps // 20), "numpy", 2, args.integrator)
         result["bead_steps_per_s"][name] = fast
+        result["integrated_bead_steps_per_s"][name] = kernel_rate
         result["numpy_bead_steps_per_s"][name] = ref
         result["speedup_over_numpy"][name] = fast / ref
         result["steps"][name] = steps
-        print(f"{name:>8}: compiled {fast:.3g} bead-steps/s, NumPy {ref:.3g}, ratio {fast / ref:.1f}, "
+        print(f"{name:>8}: compiled {fast:.3g} bead-steps/s ({kernel_rate:.3g} of the beads it integrated, "
+              f"{kernel_rate / fast:.2f} of the chain), NumPy {ref:.3g}, ratio {fast / ref:.1f}, "
               f"goal {'met' if fast >= GOAL else 'NOT met'}", flush=True)
     name = "chain_throughput.json" if args.integrator == "rk4" else f"chain_throughput_{args.integrator}.json"
     (args.out / name).write_text(json.dumps(result, indent=1))

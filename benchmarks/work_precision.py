@@ -55,6 +55,9 @@ REF_RTOL = 1e-12  # DOP853's tightest run, compared with the reference
 CHAIN_RUNS = (("chain_rk4", "rk4", False), ("chain_verlet", "verlet", False), ("chain_rk4_refine", "rk4", True),
               ("chain_bm6", "bm6", False), ("chain_bm6_refine", "bm6", True))
 N_BEADS = 1000
+#: the best scheme again with the active window off (every bead integrated at every step): the same errors,
+#: and the speedups without the window's gain (DOP853 and LAMMPS integrate every bead)
+WHOLE = ("chain_bm6_refine_whole", "bm6", True)
 
 
 def errors(funcs, ref):
@@ -136,11 +139,12 @@ def run_problem(eps, ladder, outdir, log):
                      "check": f"rk4 + refine at dt {dt_ref:g}"}
         tolerances = ladder["dop853_random"]
     ref_acc = errors(check, ref)
-    engines = {name: [] for name, _, _ in CHAIN_RUNS}
+    engines = {name: [] for name, _, _ in CHAIN_RUNS + (WHOLE,)}
     engines.update(lammps_verlet=[], dop853=[])
-    for name, scheme, refine in CHAIN_RUNS:
-        for dt in ladder[name]:
-            wall, funcs, steps = timed(E.run_chain, scene, duration, probes, far, dt, "numba", scheme, refine)
+    for name, scheme, refine in CHAIN_RUNS + (WHOLE,):
+        window = name != WHOLE[0]
+        for dt in ladder.get(name, ladder["chain_bm6_refine"]):
+            wall, funcs, steps = timed(E.run_chain, scene, duration, probes, far, dt, "numba", scheme, refine, window)
             engines[name].append({"dt": dt, "wall_s": wall, "steps": steps, **errors(funcs, ref)})
             log(f"  {name:17s} dt={dt:.3g}: {wall:.3f} s  {engines[name][-1]}")
     for dt in ladder["lammps_verlet"]:
@@ -176,6 +180,8 @@ def run_problem(eps, ladder, outdir, log):
         "chain_best_scheme": best,
         "lammps_verlet_vs_best_chain": walls["lammps_verlet"][0] / walls[best][0],
         "dop853_vs_best_chain": walls["dop853"][0] / walls[best][0],
+        "dop853_vs_whole_chain": walls["dop853"][0] / walls[WHOLE[0]][0],
+        "lammps_verlet_vs_whole_chain": walls["lammps_verlet"][0] / walls[WHOLE[0]][0],
     }
     # the same at a second, tighter target (issue 16 asks for both)
     w6 = {name: wall_at_error(rows, TARGET_2) for name, rows in engines.items()}
@@ -184,7 +190,9 @@ def run_problem(eps, ladder, outdir, log):
         "target_peak_force_rel_err": TARGET_2, "wall_s": {k: w for k, (w, _) in w6.items()},
         "extrapolated": {k: x for k, (_, x) in w6.items()}, "chain_best_scheme": best6,
         "lammps_verlet_vs_best_chain": w6["lammps_verlet"][0] / w6[best6][0],
-        "dop853_vs_best_chain": w6["dop853"][0] / w6[best6][0]}
+        "dop853_vs_best_chain": w6["dop853"][0] / w6[best6][0],
+        "dop853_vs_whole_chain": w6["dop853"][0] / w6[WHOLE[0]][0],
+        "lammps_verlet_vs_whole_chain": w6["lammps_verlet"][0] / w6[WHOLE[0]][0]}
     dt_s = timestep.suggest_dt(scene)
     at_default = {}
     for name in ("chain_rk4", "chain_verlet", "lammps_verlet"):
@@ -292,6 +300,12 @@ def main(argv=None):
         f"DOP853/chain RK4 = {sp['dop853']:.2f}; against the faster chain scheme ({sp['chain_best_scheme']}): "
         f"{sp['lammps_verlet_vs_best_chain']:.2f}, {sp['dop853_vs_best_chain']:.2f}; orders: "
         + json.dumps(result["ordered"]["orders"]))
+    for key in ("ordered", "random_eps0.5"):
+        for sp in (result[key]["speedup_at_equal_error"], result[key]["speedup_at_equal_error"]["at_second_target"]):
+            log(f"{key}, peak-force error {sp['target_peak_force_rel_err']:g}: DOP853 / chain "
+                f"({sp['chain_best_scheme']}) = {sp['dop853_vs_best_chain']:.1f}, whole chain (no window) "
+                f"{sp['dop853_vs_whole_chain']:.1f}; LAMMPS / chain = {sp['lammps_verlet_vs_best_chain']:.1f}, "
+                f"whole chain {sp['lammps_verlet_vs_whole_chain']:.1f}")
     log(f"wrote {args.out / 'work_precision.json'} and work_precision.png")
 
 
