@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from granlammps import Batch, run
-from granlammps.analysis.minima import local_minima, parabola_vertex, refine_minima
+from granlammps.analysis.minima import brent_minima, local_minima, parabola_vertex, refine_minima
 from granlammps.errors import ScenarioError
 from granlammps.observe import Every, PeakContactForce, Snapshot
 from granlammps.scene.batch import by_step
@@ -70,6 +70,12 @@ def test_local_minima_keep_prominent_ones_and_refinement_finds_them():
     rounds = int(np.ceil(np.log(0.02 / 1e-6) / np.log(3)))  # a bracket of 0.02 shrinks 3x per round of 7 points
     assert evals == 7 * 2 * rounds
     assert parabola_vertex(np.array([0.0, 1.0, 2.0]), np.array([1.0, 0.0, 1.0])) == 1.0
+    # Brent's method: the same minima to its tolerance, in far fewer evaluations (measured: exact, 12 in all)
+    xb, fb, nb = brent_minima(f, [(x[i - 1], x[i + 1]) for i in idx], tol=1e-6)
+    assert np.max(np.abs(xb - centres)) < 1e-6 and nb < evals / 4
+    assert np.allclose(fb, f(xb))
+    with pytest.raises(ScenarioError, match="brackets"):
+        brent_minima(f, [(0.3, 0.2)], tol=1e-6)
 
 
 @pytest.fixture(scope="module")

@@ -68,3 +68,23 @@ def refine_minima(f: Callable[[np.ndarray], np.ndarray], brackets, tol: float, p
             br[b] = x3[0], x3[2]
         todo = todo[(br[todo, 1] - br[todo, 0]) > tol]
     return x_min, f_min, evals
+
+
+def brent_minima(f: Callable[[np.ndarray], np.ndarray], brackets, tol: float,
+                 max_evals: int = 60) -> tuple[np.ndarray, np.ndarray, int]:
+    """Minima of ``f`` inside each bracket (lo, hi), to ``tol`` in x, by Brent's method (golden section
+    with parabolic steps: scipy.optimize.minimize_scalar, "bounded", xatol = ``tol``), one x at a time
+    (``f`` is called with one-element arrays).  Where the function is smooth the parabolic steps converge
+    superlinearly: ~10 evaluations per bracket where :func:`refine_minima` takes 20-40.
+    Returns (x_min, f at x_min, number of evaluations)."""
+    from scipy.optimize import minimize_scalar
+
+    require(tol > 0, "tol", "> 0", tol)
+    br = np.array(brackets, float).reshape(-1, 2)
+    require(np.all(br[:, 1] > br[:, 0]), "brackets", "(lo, hi) with hi > lo", br.tolist())
+    x_min, f_min, evals = np.zeros(len(br)), np.zeros(len(br)), 0
+    for b, (lo, hi) in enumerate(br):
+        res = minimize_scalar(lambda x: float(np.asarray(f(np.array([x])), float)[0]), bounds=(lo, hi),
+                              method="bounded", options={"xatol": tol, "maxiter": max_evals})
+        x_min[b], f_min[b], evals = float(res.x), float(res.fun), evals + int(res.nfev)
+    return x_min, f_min, evals

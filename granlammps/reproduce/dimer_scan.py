@@ -25,7 +25,7 @@ import numpy as np
 
 from granlammps import run
 from granlammps.analysis.drift import energy_drift
-from granlammps.analysis.minima import local_minima, refine_minima
+from granlammps.analysis.minima import brent_minima, local_minima, refine_minima
 from granlammps.analysis.sw_labels import label_solitary_waves
 from granlammps.analysis.runlength import extend_until_reached, wave_passed
 from granlammps.errors import require
@@ -161,9 +161,15 @@ def sw_brackets(sz: dict, eps: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, l
 
 
 def refined(f, brackets: list, sz: dict) -> tuple[np.ndarray, np.ndarray, int]:
-    """:func:`~granlammps.analysis.minima.refine_minima` of ``f`` in ``brackets`` at the sizes' tolerance."""
+    """The minima of ``f`` in ``brackets`` to the sizes' ``refine_tol``: batched grid rounds of
+    ``refine_points`` (:func:`~granlammps.analysis.minima.refine_minima`), or with ``refine_method = "brent"``
+    Brent's method, one eps at a time (:func:`~granlammps.analysis.minima.brent_minima`: fewer chains)."""
     if not brackets:
         return np.zeros(0), np.zeros(0), 0
+    method = sz.get("refine_method", "grid")
+    require(method in ("grid", "brent"), "refine_method", "grid or brent", method)
+    if method == "brent":
+        return brent_minima(f, brackets, sz["refine_tol"])
     return refine_minima(f, brackets, sz["refine_tol"], sz["refine_points"])
 
 
@@ -440,10 +446,13 @@ def dimer_sw_map(ctx: Context) -> Report:
     eps = eps_grid(sz)
     scans = {a: Scanner(local, sz, a) for a in alphas}
     _grid_phase(scans, eps, rank, size)
+    t1 = time.perf_counter()
     if comm is not None:
         comm.Barrier()
+    t2 = time.perf_counter()
     mine = _refine_phase(scans, eps, sz, rank, size)
-    counts = (sum(s.chains for s in scans.values()), sum(s.bead_steps for s in scans.values()))
+    counts = (sum(s.chains for s in scans.values()), sum(s.bead_steps for s in scans.values()),
+              (t1 - t0, time.perf_counter() - t2))  # this rank's wall in each phase [s]
     parts = [(mine, counts)] if comm is None else comm.allgather((mine, counts))
     found = {k: e for part, _ in parts for k, e in part.items()}
     wall = time.perf_counter() - t0
@@ -452,6 +461,7 @@ def dimer_sw_map(ctx: Context) -> Report:
     values = {"alpha": alphas, "sw_eps_by_alpha": sw_by_alpha,
               "chains_integrated": int(sum(c[0] for _, c in parts)),
               "bead_steps": int(sum(c[1] for _, c in parts)), "wall_s": wall,
+              "phase_wall_s": {"grid": [c[2][0] for _, c in parts], "refine": [c[2][1] for _, c in parts]},
               "ranks": size, "material_pairs": pairs,
               "eps_ranges": sz["eps_ranges"], "refine_tol": sz["refine_tol"]}
     notes = [FORCE_NOTE, f"alpha {sz['alpha_first']} .. {sz['alpha_last']} step {sz['alpha_step']}; eps grid "
@@ -459,7 +469,9 @@ def dimer_sw_map(ctx: Context) -> Report:
              "material pairs: heavy big spheres, light intruders, R_s = (sqrt2 - 1) R_b, handbook values of "
              "granlammps.physics.materials (sources cited there)",
              "work: the grid's batches, then the brackets, shared over the ranks by cost (steps per unit time); "
-             "bead_steps counts what the chain engine integrated (each chain's active window, to its stop)"]
+             "bead_steps counts what the chain engine integrated (each chain's active window, to its stop); "
+             "phase_wall_s: each rank's wall time in the two phases",
+             f"refinement: {sz.get('refine_method', 'grid')} (granlammps.reproduce.dimer_scan.refined)"]
     return Report(values=values, figures={"dimer-sw-map": _map_figure(alphas, sw_by_alpha, pairs)}, engine="chain",
                   notes=notes, thesis={"sw_count_at_alpha_0.6436": 8})
 
