@@ -226,6 +226,7 @@ def plot(result, path):
     styles = {"chain_rk4": ("C0", "o", "chain RK4"), "chain_verlet": ("C3", "v", "chain Verlet"),
               "chain_rk4_refine": ("C4", "D", "chain RK4 + refine"), "chain_bm6": ("C5", "P", "chain bm6"),
               "chain_bm6_refine": ("C6", "X", "chain bm6 + refine"),
+              "chain_bm6_refine_whole": ("C7", "x", "chain bm6 + refine, whole chain (no window)"),
               "lammps_verlet": ("C1", "s", "LAMMPS Verlet"),
               "dop853": ("C2", "^", "SciPy DOP853")}
     for row, (title, res) in enumerate(probs):
@@ -294,7 +295,13 @@ def main(argv=None):
                                 "against": "running peak sampled every step (k = 1) at the same dt"}
     log(f"sampling error at dt={dt_s:g}: largest sample {samp}; read between samples {herm}")
     (args.out / "work_precision.json").write_text(json.dumps(result, indent=1))
-    plot(result, args.out / "work_precision.png")
+    report(result, args.out, log)
+
+
+def report(result: dict, out: Path, log=print) -> None:
+    """The figure and the printed summary of a finished run (``python -c "...report(json.load(...))"``
+    redraws them from out/work_precision.json)."""
+    plot(result, out / "work_precision.png")
     sp = result["speedup_at_equal_error"]
     log(f"speedup at peak-force error {TARGET:g} (ordered): LAMMPS/chain RK4 = {sp['lammps_verlet']:.2f}, "
         f"DOP853/chain RK4 = {sp['dop853']:.2f}; against the faster chain scheme ({sp['chain_best_scheme']}): "
@@ -306,7 +313,7 @@ def main(argv=None):
                 f"({sp['chain_best_scheme']}) = {sp['dop853_vs_best_chain']:.1f}, whole chain (no window) "
                 f"{sp['dop853_vs_whole_chain']:.1f}; LAMMPS / chain = {sp['lammps_verlet_vs_best_chain']:.1f}, "
                 f"whole chain {sp['lammps_verlet_vs_whole_chain']:.1f}")
-    log(f"wrote {args.out / 'work_precision.json'} and work_precision.png")
+    log(f"wrote {out / 'work_precision.json'} and work_precision.png")
 
 
 if __name__ == "__main__":

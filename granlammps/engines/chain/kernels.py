@@ -96,7 +96,7 @@ def _record(step, b, ptr, ub, vb, ab, hi, f, P, f2, m, dt, pk, tot, ke_t, hist):
     active window's length (the peaks look at beads 0 ... hi - 1 only: past them nothing moves, their peaks
     stay 0 and their Hermite rows keep the zeros they hold; histories and reductions see the whole chain)."""
     if (pk[2] or pk[5] or pk[7]) and step % pk[0] == 0:
-        _record_peaks(step, b, ub[:hi], vb[:hi], ab[:hi], f, P, f2, m, dt, pk, tot, ke_t)
+        _record_peaks(step, b, ub[:hi], vb[:hi], ab[:hi], f, P, f2, m, dt, pk, tot[:hi], ke_t[:hi])
     vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out = hist[:9]
     _copy(step, ptr, 0, vel_steps, vel_idx, vb, vel_out[b])
     _copy(step, ptr, 1, cf_steps, cf_idx, f, cf_out[b])
