@@ -64,19 +64,14 @@ def main(argv=None) -> None:
         runs = [_sw(0.005, 0.03, Path(tmp), "bm6")]
         runs += [_sw(f, 0.03, Path(tmp), "bm6") for f in (0.04, 0.02, 0.01)]
         runs += [_sw(f, 0.03, Path(tmp), "rk4") for f in (0.02, 0.01)] + [_sw(0.02, 0.015, Path(tmp), "bm6")]
-    ref = runs[0]["sw_eps"]
-    for r in runs:
-        same = len(r["sw_eps"]) == len(ref)
-        r["max_change_vs_reference"] = max(abs(a - b) for a, b in zip(r["sw_eps"], ref)) if same else None
-        print(f"{r['integrator']}{'+refine' if r['refine_events'] else ''} dt fraction {r['dt_fraction']}, grid "
-              f"{r['grid_step']}: SW {['%.5f' % e for e in r['sw_eps']]}, change vs bm6 f = 0.005: "
-              f"{r['max_change_vs_reference']}, {r['chains']} chains, {r['wall_s']:.0f} s")
+    _report(runs)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "dimer_convergence.json").write_text(json.dumps({"runs": runs}, indent=1))
 
 
 def _report(runs: list) -> None:
+    """Each run's SW eps and their largest change against the first run's (the reference), printed and kept."""
     ref = runs[0]["sw_eps"]
     for r in runs:
         same = len(r["sw_eps"]) == len(ref)

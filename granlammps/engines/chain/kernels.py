@@ -169,13 +169,14 @@ def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2
     law: (exact, G), the contact law (``ChainSystem.law_arrays``: None or True, and the (B, 6, .) geometry;
     P: :mod:`~granlammps.engines.chain.kernels_base`).
     ev: (refine, cap, M, g, tol) of the contact-event refinement (:mod:`~granlammps.engines.chain.events`);
-    stats: (B, 4) its counters and (column 3) the bead-steps integrated, the window's length summed over steps.  window: (B,) the active window's margin R in beads (0: off; see
+    stats: (B, 4) its counters and (column 3) the bead-steps integrated, the window's length summed over
+    the steps.  window: (B,) the active window's margin R in beads (0: off; see
     :func:`granlammps.engines.chain.window.margins`): a step integrates only beads 0 ... z + R, z the last bead
     that moves at the step's start; the beads past it are at rest, exactly, and stay so (bit-identical).
     halt: (on, qr, qp, fraction, stop_step) (``Recorder.halt_args``): chain b stops at the first step at which
     its peak force at contact position qp has reached fraction x that at qr (> 0); stop_step[b] is set to
-    that step (chains with stop_step >= 0 on entry have stopped in an earlier call and are skipped).  pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc,
-    pc_idx, pc_second, peak_c, peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
+    that step (chains with stop_step >= 0 on entry have stopped in an earlier call and are skipped).
+    pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
     state, :mod:`~granlammps.engines.chain.hermite`); hist: (vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
     cf_out, snap_steps, u_out, v_out, red), red being the reductions' tuple (energy, virial, momentum and
     force_snapshot schedules, their (B, 4) pointers, outputs ke, pe, virial, momentum, force_snapshot and a
