@@ -99,17 +99,13 @@ def functionals(t, totals, energy):
 def run_chain(scene, duration, probes, far, dt, kernel="numba", scheme="rk4", refine=False, window=True):
     """The chain engine's run; ``window`` False integrates every bead at every step (the engine's
     default integrates only the beads the wave has reached, with the same numbers)."""
-    from granlammps.engines.chain import run_chain as engine_run
-
     every = int(round(SAMPLE_S / dt))
     assert abs(every * dt - SAMPLE_S) < 1e-9 * SAMPLE_S, (dt, SAMPLE_S)
     beads, contacts = _contacts(probes, far)
     obs = (ContactForce(Every(every), contacts=tuple(contacts)), Energy(Every(every)))
     steps = int(round(duration / dt))
-    opts = dict(integrator=scheme, kernel=kernel, refine=refine, progress=False)
-    go = lambda n_steps: (granlammps.run(replace(scene, dt=dt, steps=n_steps, observers=obs), "chain", **opts)  # noqa: E731
-                          if window else engine_run(replace(scene, dt=dt, steps=n_steps, observers=obs), window=False,
-                                                    **opts))
+    go = lambda n_steps: granlammps.run(replace(scene, dt=dt, steps=n_steps, observers=obs), "chain",  # noqa: E731
+                                        integrator=scheme, kernel=kernel, refine=refine, window=window, progress=False)
     go(2 * every)  # compile / warm up
     t0 = time.perf_counter()
     out = go(steps)

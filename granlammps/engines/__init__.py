@@ -36,7 +36,8 @@ ENGINES = ("chain", "lammps", "fem")
 
 def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None, store=None,
         integrator: str | None = None, kernel: str = "auto", group_size: int | None = None,
-        solver: str = "schur", refine: bool = False, hermite: bool = True, law: str = "hertz") -> Result:
+        solver: str = "schur", refine: bool = False, hermite: bool = True, law: str = "hertz",
+        window: bool = True) -> Result:
     """Run ``target`` (a ChainScene, a PackingScene, an Ensemble or a Batch of chain scenes, or a BeamScene
     on "fem") on ``engine``.
 
@@ -49,7 +50,8 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
     refine: chain engine only, contact-event refinement; hermite: chain engine only, peaks read between
     samples (True) or the largest sample (:mod:`granlammps.engines.chain.solver`); law: chain engine only,
     the contact law: "hertz", or "exact" for a PackingScene's exact-geometry layer chain
-    (:mod:`granlammps.engines.chain.system`).
+    (:mod:`granlammps.engines.chain.system`); window: chain engine only, integrate only the beads the wave
+    has reached (:mod:`granlammps.engines.chain.window`; the same numbers: False only to measure what it saves).
     group_size: LAMMPS ensembles only: split ``comm`` into groups of this many ranks (``comm.Split``),
     each running its share of the members at the same time (default: one group of every rank).
     solver: fem engine only: "schur" (one factorisation, Newton on the bar dofs) or "full" (refactorise
@@ -61,7 +63,7 @@ def run(target, engine: str = "chain", *, workdir=None, comm=None, progress=None
 
     _check_stable(target, engine, integrator)
     result = _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver,
-                       refine, hermite, law)
+                       refine, hermite, law, window)
     energy_check.check(result, energy_check.tolerance_of(target))
     return result
 
@@ -92,7 +94,7 @@ def _check_stable(target, engine: str, integrator: str | None) -> None:
 
 
 def _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel, group_size, solver, refine,
-              hermite, law) -> Result:
+              hermite, law, window=True) -> Result:
     """:func:`run` without the energy check."""
     require(engine in ENGINES, "engine", f"one of {ENGINES}", engine)
     require(law == "hertz" or engine == "chain", "law", "hertz unless engine is chain (the chain engine's option)",
@@ -111,7 +113,8 @@ def _dispatch(target, engine, workdir, comm, progress, store, integrator, kernel
         from granlammps.engines.chain.schemes import DEFAULT
 
         integrator = DEFAULT
-    kernel = {"kernel": kernel, "refine": refine, "hermite": hermite, "law": law}  # the chain engine's options
+    # the chain engine's options
+    kernel = {"kernel": kernel, "refine": refine, "hermite": hermite, "law": law, "window": window}
     if isinstance(target, Batch):
         require(engine == "chain", "engine", "chain for a Batch (members integrated together)", engine)
     if isinstance(target, Ensemble):
@@ -197,7 +200,9 @@ def _run_ensemble(ens: Ensemble, engine, workdir, comm, progress, store, integra
         res = _run_one(scene, "chain", None, None, progress, integrator, kernel, count=ens.realizations, start=0)
         res.provenance.update(members=ens.realizations, ensemble_seed=ens.seed)
         return res
-    options = f"{integrator}|" + "|".join(f"{k}={v}" for k, v in sorted(kernel.items()) if k != "kernel")
+    # the store's key: options that change numbers (not the kernel, not the window: bit-identical paths)
+    same = {k: v for k, v in kernel.items() if k not in ("kernel", "window")}
+    options = f"{integrator}|" + "|".join(f"{k}={v}" for k, v in sorted(same.items()))
     paths, done = _stored(ens, engine, store, comm, options)
     if len(done) == ens.realizations:
         return _stacked(ens, done)

@@ -159,8 +159,8 @@ def _passed(peak_c, qr, qp, fraction):
 
 
 @njit(cache=True, nogil=True)
-def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, law, dt, first_step, n_steps,
-              last, pk, hist, stats):
+def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2, d02, load, law, dt, first_step,
+              n_steps, last, pk, hist, stats):
     """Advance every chain of the batch (rows of u, v) by ``n_steps`` steps of scheme id ``scheme``
     (:mod:`~granlammps.engines.chain.schemes`), in place, recording at steps ``first_step ... first_step +
     n_steps - 1`` (and at the step after the last one if ``last``).
@@ -176,7 +176,8 @@ def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2
     halt: (on, qr, qp, fraction, stop_step) (``Recorder.halt_args``): chain b stops at the first step at which
     its peak force at contact position qp has reached fraction x that at qr (> 0); stop_step[b] is set to
     that step (chains with stop_step >= 0 on entry have stopped in an earlier call and are skipped).
-    pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
+    pk: (peak_every, hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c,
+    peak_ct, ring, rstep, count, rtot, rpc) (ring ... rpc: the Hermite peak
     state, :mod:`~granlammps.engines.chain.hermite`); hist: (vel_steps, vel_idx, vel_out, cf_steps, cf_idx,
     cf_out, snap_steps, u_out, v_out, red), red being the reductions' tuple (energy, virial, momentum and
     force_snapshot schedules, their (B, 4) pointers, outputs ke, pe, virial, momentum, force_snapshot and a
