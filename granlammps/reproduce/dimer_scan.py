@@ -113,9 +113,12 @@ class Scanner:
         eps = np.asarray(eps, float)
         if eps.size == 0:
             return []
-        fraction = self.sz.get("dt_fraction", 0.01)
-        dts = [suggest_dt(self.scene(e, 1.0).contact_table(), fraction) for e in eps]
+        dts = [self.step(e) for e in eps]
         return sorted(by_step(dts, self.sz["levels_per_octave"], anchor=1.0).items(), reverse=True)
+
+    def step(self, eps: float) -> float:
+        """The dt rule's step (tau) of the chain at ``eps``: the sizes' ``dt_fraction`` of its shortest contact time."""
+        return suggest_dt(self.scene(eps, 1.0).contact_table(), self.sz.get("dt_fraction", 0.01))
 
     def run_group(self, eps: np.ndarray, dt: float) -> None:
         """Integrate (or reload from the cache) one batch and keep its members' peaks in ``memo``."""
@@ -400,10 +403,6 @@ def share(costs, rank: int, size: int) -> list[int]:
     return sorted(mine)
 
 
-def _step_of(scan: Scanner, eps: float) -> float:
-    return suggest_dt(scan.scene(eps, 1.0).contact_table(), scan.sz.get("dt_fraction", 0.01))
-
-
 def _grid_phase(scans: dict, eps: np.ndarray, rank: int, size: int) -> None:
     """Phase 1: this rank's share of every alpha's grid batches (members / dt as the weight)."""
     units = [(a, dt, idx) for a, scan in scans.items() for dt, idx in scan.groups(eps)]
@@ -419,7 +418,7 @@ def _refine_phase(scans: dict, eps: np.ndarray, sz: dict, rank: int, size: int) 
     for a, scan in scans.items():
         F, _ = scan.amplitudes(eps)  # the other ranks' batches come from the shared cache
         units += [(a, j, br) for j, br in enumerate(sw_brackets(sz, eps, F)[1])]
-    mine = [units[j] for j in share([1.0 / _step_of(scans[a], 0.5 * sum(br)) for a, _, br in units], rank, size)]
+    mine = [units[j] for j in share([1.0 / scans[a].step(0.5 * sum(br)) for a, _, br in units], rank, size)]
     out = {}
     for a in scans:
         todo = [(j, br) for b, j, br in mine if b == a]
