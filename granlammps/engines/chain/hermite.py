@@ -184,14 +184,88 @@ def sample(step, dt, ub, vb, ab, P, m, ring, rstep, count, rtot, tot, do_force, 
     if c < 2:
         return
     sp, sm = (c - 2) % 3, (c - 1) % 3
-    # the local-maximum tests on row views, as one branch per bead (& of the three comparisons, the same
-    # truth value as their ``and``): bead j's refinement changes only its own peak, so the order is kept
     if do_force:
-        tp, tm, tc = rtot[sp], rtot[sm], rtot[s]
-        for j in range(n):
-            y = tm[j]
-            if (y > tp[j]) & (y >= tc[j]) & (y >= 0.5 * peak_f[j]):
-                _refine(TOTAL, j, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_f, peak_t)
+        _total_tests(n, sp, sm, s, rstep, dt, ring, rtot, P, m, peak_f, peak_t)
+    _other_tests(n, sp, sm, s, rstep, dt, ring, P, m, do_ke, peak_ke, ke_t, do_pc, pc_idx, pc_second, rpc,
+                 peak_c, peak_ct)
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def sample_total(step, dt, ub, vb, ab, f, P, m, ring, rstep, count, rtot, peak_f, peak_t,
+                 do_ke, peak_ke, ke_t, do_pc, pc_idx, pc_second, rpc, fsrc, peak_c, peak_ct):
+    """:func:`sample` of a chain without second neighbours (n >= 4) whose total forces have not been
+    summed: the total force on each bead (``kernels_base.total_force``'s operations, from the contact
+    forces f [N]), its running peak (``kernels._peaks``'s selects), its ring row and the local-maximum test
+    in one pass (:func:`_total_pass`), and the refinements only at a sample where some bead has such a
+    maximum.  The same values as ``total_force``, ``_peaks`` and :func:`sample` (bit for bit); ~1 cycle a
+    bead less (those passes took ~4.7 cycles a bead, this one and the copies ~3.6, measured on 1000 beads)."""
+    c = count[0]
+    s = c % 3
+    ru, rv, ra = ring[0], ring[1], ring[2]
+    n = ub.shape[0]
+    _copy_row(ub, ru[s])
+    _copy_row(vb, rv[s])
+    _copy_row(ab, ra[s])
+    sp, sm = (c + 1) % 3, (c + 2) % 3  # (c - 2) % 3, (c - 1) % 3
+    due = _total_pass(step * dt, f, rtot[sp], rtot[sm], rtot[s], peak_f, peak_t, n, c >= 2)
+    rstep[s] = step
+    if do_pc:
+        for q in range(pc_idx.shape[0]):
+            rpc[s, q] = fsrc[pc_idx[q]]
+    count[0] = c + 1
+    if c < 2:
+        return
+    if due:
+        _total_tests(n, sp, sm, s, rstep, dt, ring, rtot, P, m, peak_f, peak_t)
+    _other_tests(n, sp, sm, s, rstep, dt, ring, P, m, do_ke, peak_ke, ke_t, do_pc, pc_idx, pc_second, rpc,
+                 peak_c, peak_ct)
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _total_pass(t, f, tp, tm, tc, peak_f, peak_t, n, ready):
+    """tc = the total force on beads 0 ... n - 1 from the contact forces f [N] (``total_force``'s sums);
+    their running peaks (peak_f [N], peak_t = t [s] where raised); returns whether some bead's middle sample
+    tm is a local maximum that :func:`_total_tests` refines (``ready``: three samples exist).  One
+    vectorised loop over the inner beads; the test is an OR of its truth values."""
+    due = 0
+    due |= _total_bead(0, 0.0 + f[0], t, tp, tm, tc, peak_f, peak_t)
+    for i in range(1, n - 1):
+        due |= _total_bead(i, (0.0 + f[i]) + f[i - 1], t, tp, tm, tc, peak_f, peak_t)
+    due |= _total_bead(n - 1, 0.0 + f[n - 2], t, tp, tm, tc, peak_f, peak_t)
+    return due != 0 and ready
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _total_bead(i, x, t, tp, tm, tc, peak_f, peak_t):
+    """Bead i of :func:`_total_pass`: x [N] its total force (the selects of ``kernels._peaks``)."""
+    p = peak_f[i]
+    up = x > p
+    pn = x if up else p
+    peak_f[i] = pn
+    peak_t[i] = t if up else peak_t[i]
+    tc[i] = x
+    y = tm[i]
+    return (y > tp[i]) & (y >= x) & (y >= 0.5 * pn)
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _total_tests(n, sp, sm, s, rstep, dt, ring, rtot, P, m, peak_f, peak_t):
+    """The local-maximum tests of the sampled total forces at slot sm, refining each (one branch per bead,
+    & of the three comparisons, the same truth value as their ``and``; bead j's refinement changes only
+    its own peak, so the order is kept)."""
+    ru, rv, ra = ring[0], ring[1], ring[2]
+    tp, tm, tc = rtot[sp], rtot[sm], rtot[s]
+    for j in range(n):
+        y = tm[j]
+        if (y > tp[j]) & (y >= tc[j]) & (y >= 0.5 * peak_f[j]):
+            _refine(TOTAL, j, j, sp, sm, s, rstep, dt, ru, rv, ra, P, m, peak_f, peak_t)
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _other_tests(n, sp, sm, s, rstep, dt, ring, P, m, do_ke, peak_ke, ke_t, do_pc, pc_idx, pc_second, rpc,
+                 peak_c, peak_ct):
+    """The local-maximum tests and refinements of the kinetic energies and the chosen contacts' forces."""
+    ru, rv, ra = ring[0], ring[1], ring[2]
     if do_ke:
         vp, vm, vc = rv[sp], rv[sm], rv[s]
         for j in range(n):

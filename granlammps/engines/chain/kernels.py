@@ -8,8 +8,14 @@ step, no temporaries), so that both paths give bit-identical results
 
 Why it is faster: a NumPy RK4 step is ~40 array operations, each a Python
 call and a pass through memory; for a 1000-bead chain the per-call overhead
-(~1 us) costs as much as the arithmetic.  Here a step is four fused passes
-over one chain that stays in L1/L2 cache, and the contact loop vectorises.
+(~1 us) costs as much as the arithmetic.  Here a step is a few fused passes
+over one chain that stays in L1/L2 cache, each vectorised: for a Hertz chain
+without second neighbours a pass forms a stage's state, its contact forces and
+(from the previous stage's forces) its accelerations (schemes.py), and the peak
+sample sums, compares and stores the total forces in one pass (hermite.py), so
+that the rest of the arithmetic runs under the square roots that bound it.
+The steps between two history samples run in :func:`_advance`, compiled
+without numba's reference counting; the histories are written between its calls.
 
 Schemes: :mod:`~granlammps.engines.chain.schemes` (one step each); contact-event
 refinement: :mod:`~granlammps.engines.chain.events`; peaks between samples:
@@ -90,18 +96,29 @@ def _snapshot(step, ptr, steps, ub, vb, u_out_b, v_out_b):
 
 
 @njit(cache=True, nogil=True)
-def _record(step, b, ptr, ub, vb, ab, hi, f, P, f2, m, dt, pk, tot, ke_t, hist):
-    """Everything recorded at ``step`` of chain ``b`` inside the loop (f, f2, ab: forces and accelerations
-    at the step's state).  pk: the peak arguments (see :func:`run_steps`); hist: the histories'.  hi: the
-    active window's length (the peaks look at beads 0 ... hi - 1 only: past them nothing moves, their peaks
-    stay 0 and their Hermite rows keep the zeros they hold; histories and reductions see the whole chain)."""
-    if (pk[2] or pk[5] or pk[7]) and step % pk[0] == 0:
-        _record_peaks(step, b, ub[:hi], vb[:hi], ab[:hi], f, P, f2, m, dt, pk, tot[:hi], ke_t[:hi])
+def _record_hist(step, b, ptr, ub, vb, f, P, f2, m, hist):
+    """The histories recorded at ``step`` of chain ``b`` (copies, snapshots, reductions; f, f2: forces at the
+    step's state).  They see the whole chain.  Called only at steps where one is due (:func:`_next_hist`)."""
     vel_steps, vel_idx, vel_out, cf_steps, cf_idx, cf_out, snap_steps, u_out, v_out = hist[:9]
     _copy(step, ptr, 0, vel_steps, vel_idx, vb, vel_out[b])
     _copy(step, ptr, 1, cf_steps, cf_idx, f, cf_out[b])
     _snapshot(step, ptr, snap_steps, ub, vb, u_out[b], v_out[b])
     reductions.record(step, b, ub, vb, m, f, f2, P, hist[9])
+
+
+@njit(cache=True, nogil=True)
+def _next_hist(step, b, ptr, hist):
+    """The first step >= ``step`` at which a history of chain ``b`` records (a large number if none)."""
+    nxt = reductions.next_due(step, b, hist[9])
+    nxt = _next_of(ptr[0], hist[0], nxt)
+    nxt = _next_of(ptr[1], hist[3], nxt)
+    return _next_of(ptr[2], hist[6], nxt)
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _next_of(p, steps, nxt):
+    """min(nxt, steps[p]) (steps[p]: a schedule's next recording step, if any is left)."""
+    return steps[p] if p < steps.shape[0] and steps[p] < nxt else nxt
 
 
 @njit(cache=True, nogil=True, **NO_RC)
@@ -116,6 +133,12 @@ def _record_peaks(step, b, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t):
     has2 = P[2]
     if do_pc:
         _contact_peaks(step, dt, f, f2, pc_idx, pc_second, peak_c[b], peak_ct[b])
+    if use_hermite and do_force and not has2 and ub.shape[0] >= 4:  # the total force's peaks in one pass
+        _peaks(step, dt, f, has2, f2, vb, m, False, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
+        hermite.sample_total(step, dt, ub, vb, ab, f, P, m, ring[b], rstep[b], count[b], rtot[b], peak_f[b],
+                             peak_t[b], do_ke, peak_ke[b], ke_t, do_pc, pc_idx, pc_second, rpc[b],
+                             f2 if pc_second else f, peak_c[b], peak_ct[b])
+        return
     _peaks(step, dt, f, has2, f2, vb, m, do_force, peak_f[b], peak_t[b], do_ke, peak_ke[b], tot)
     if use_hermite:
         hermite.sample(step, dt, ub, vb, ab, P, m, ring[b], rstep[b], count[b], rtot[b], tot, do_force,
@@ -182,8 +205,8 @@ def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2
     cf_out, snap_steps, u_out, v_out, red), red being the reductions' tuple (energy, virial, momentum and
     force_snapshot schedules, their (B, 4) pointers, outputs ke, pe, virial, momentum, force_snapshot and a
     (B, N) scratch: ``Recorder.reduction_args``, :func:`granlammps.engines.chain.reductions.record`)."""
-    refine, cap, M, g, tol = ev
     B, n = u.shape
+    cap = ev[1]
     w = np.empty((5, n))
     save = np.empty((3, n))
     th = np.empty(cap)
@@ -192,8 +215,10 @@ def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2
     f2 = np.zeros(max(n - 2, 1))
     tot = np.empty(n)
     ke_t = np.empty(n)
+    z = np.empty(1, np.int64)  # the last moving bead, carried between the calls of _advance
     stop = n_steps + 1 if last else n_steps
     do_peaks = pk[2] or pk[5] or pk[7]
+    scratch = (w, save, th, kind, tot, ke_t)
     for b in range(B):
         if halt[0] and halt[4][b] >= 0:
             continue
@@ -201,33 +226,65 @@ def run_steps(scheme, fsal, ev, window, halt, u, v, a, m, inv_m, k, d0, has2, k2
         P = (k[b], d0[b], has2, k2[b], d02[b], load[b], inv_m[b], law[0], law[1][b])
         ptr = _start(first_step, hist[0], hist[3], hist[6])
         R = window[b]
-        z = n - 1
+        z[0] = n - 1
         if R > 0:  # forces past the window are those of beads at rest: 0 (f, f2 are shared by the chains)
             f[:] = 0.0
             f2[:] = 0.0
-            z = last_moving(ub, vb, 0, n)
+            z[0] = last_moving(ub, vb, 0, n)
         if fsal and (_records_at(first_step, ptr, pk[0], do_peaks, hist[0], hist[3], hist[6])
                      or reductions.due_at(first_step, b, hist[9])):
             accel(ub, P, f, f2, w[0])  # forces at the first step's state (a is given)
-        for j in range(stop):
-            step = first_step + j
-            hi = min(n, z + 1 + R) if R > 0 else n
-            uw, vw, aw = ub[:hi], vb[:hi], ab[:hi]
+        j, resume = 0, False
+        while j < stop:  # stretches of steps without histories, compiled without reference counting
+            due = _next_hist(first_step + j, b, ptr, hist) - first_step
+            j = _advance(scheme, fsal, ev, R, halt, b, ub, vb, ab, mb, P, dt, first_step, j, stop, n_steps,
+                         due, resume, pk, f, f2, z, scratch, stats[b])
+            if j < stop and j == due:  # a history is due at step j: its forces are in f, f2
+                _record_hist(first_step + j, b, ptr, ub, vb, f, P, f2, mb, hist)
+                resume = True
+            else:
+                break
+
+
+@njit(cache=True, nogil=True, **NO_RC)
+def _advance(scheme, fsal, ev, R, halt, b, ub, vb, ab, mb, P, dt, first_step, j0, stop, n_steps, due, resume,
+             pk, f, f2, z, scratch, stats_b):
+    """Steps j0, j0 + 1, ... of one chain (see :func:`run_steps`) up to the first step ``due`` at which a
+    history records: there it returns ``due`` once the peaks are recorded and the forces f, f2 are those of
+    the step's state (the caller records the histories and calls again with ``resume``, which skips that
+    step's forces and peaks).  Returns ``stop`` (or more) when the segment is done or the chain stopped.
+
+    Compiled without numba's reference counting (nothing here allocates): the views of the window and the
+    unpacking of the peak and scratch tuples cost no atomic updates, which made up most of a step's fixed
+    cost (~1.2 us a step of a 4-bead chain before, measured with the histories' calls inside the loop)."""
+    refine, cap, M, g, tol = ev
+    w, save, th, kind, tot, ke_t = scratch
+    n = ub.shape[0]
+    do_peaks = pk[2] or pk[5] or pk[7]
+    for j in range(j0, stop):
+        step = first_step + j
+        hi = min(n, z[0] + 1 + R) if R > 0 else n
+        uw, vw, aw = ub[:hi], vb[:hi], ab[:hi]
+        if not (resume and j == j0):
             if not fsal:
                 accel(uw, P, f, f2, aw)
-            _record(step, b, ptr, ub, vb, ab, hi, f, P, f2, mb, dt, pk, tot, ke_t, hist)
-            if halt[0] and _passed(pk[10][b], halt[1], halt[2], halt[3]):
-                halt[4][b] = step
-                break
-            if j == n_steps:
-                break
-            stats[b, 3] += hi
-            if refine:
-                refined_step(scheme, fsal, uw, vw, aw, dt, P, f, f2, w, save, th, kind, cap, M, g, tol, stats[b])
-            else:
-                scheme_step(scheme, uw, vw, aw, dt, P, f, f2, w)
-            if R > 0 and z < n - 1:
-                z = max(z, last_moving(ub, vb, z + 1, min(n, z + 1 + R)))
+            if do_peaks and step % pk[0] == 0:
+                _record_peaks(step, b, uw, vw, aw, f, P, f2, mb, dt, pk, tot[:hi], ke_t[:hi])
+            if j == due:
+                return j
+        if halt[0] and _passed(pk[10][b], halt[1], halt[2], halt[3]):
+            halt[4][b] = step
+            return stop
+        if j == n_steps:
+            return stop
+        stats_b[3] += hi
+        if refine:
+            refined_step(scheme, fsal, uw, vw, aw, dt, P, f, f2, w, save, th, kind, cap, M, g, tol, stats_b)
+        else:
+            scheme_step(scheme, uw, vw, aw, dt, P, f, f2, w)
+        if R > 0 and z[0] < n - 1:
+            z[0] = max(z[0], last_moving(ub, vb, z[0] + 1, min(n, z[0] + 1 + R)))
+    return stop
 
 
 @njit(cache=True, nogil=True)

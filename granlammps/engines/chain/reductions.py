@@ -200,3 +200,21 @@ def due_at(step, b, red):
     pb = red[4][b]
     return (_pending(step, pb[ENERGY], red[0]) or _pending(step, pb[VIRIAL], red[1])
             or _pending(step, pb[MOMENTUM], red[2]) or _pending(step, pb[FORCE_SNAPSHOT], red[3]))
+
+
+@njit(cache=True, nogil=True)
+def next_due(step, b, red):
+    """The first step >= ``step`` at which a reduction of chain ``b`` records (a large number if none)."""
+    pb = red[4][b]
+    nxt = _first_from(step, pb[ENERGY], red[0], 1 << 62)
+    nxt = _first_from(step, pb[VIRIAL], red[1], nxt)
+    nxt = _first_from(step, pb[MOMENTUM], red[2], nxt)
+    return _first_from(step, pb[FORCE_SNAPSHOT], red[3], nxt)
+
+
+@njit(cache=True, nogil=True)
+def _first_from(step, p, steps, nxt):
+    """min(nxt, the first entry >= ``step`` of the sorted ``steps`` at or after index p)."""
+    while p < steps.shape[0] and steps[p] < step:
+        p += 1
+    return steps[p] if p < steps.shape[0] and steps[p] < nxt else nxt
