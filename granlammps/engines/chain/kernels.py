@@ -123,11 +123,12 @@ def _next_of(p, steps, nxt):
 
 @njit(cache=True, nogil=True, **NO_RC)
 def _record_peaks(step, b, ub, vb, ab, f, P, f2, m, dt, pk, tot, ke_t):
-    """The running peaks of chain ``b`` at a peak step (:func:`_record`).  Compiled without numba's reference
-    counting (``_nrt=False``; nothing here allocates): unpacking pk's 13 arrays and taking their rows of
-    chain b cost ~2 atomic reference-count updates per array per step otherwise, which for a 520-bead chain
-    cost about what the peaks' arithmetic does.  Numba gives callees their caller's flags, so only functions
-    that never allocate may be called from here (hence not _record itself, whose reductions allocate)."""
+    """The running peaks of chain ``b`` at a peak step (:func:`_advance`; ub, vb, ab, tot, ke_t cut to the active
+    window: past it nothing moves, the peaks stay 0 and the Hermite rows keep the zeros they hold).  Compiled
+    without numba's reference counting (``_nrt=False``; nothing here allocates): unpacking pk's arrays and
+    taking their rows of chain b cost ~2 atomic reference-count updates per array per step otherwise, which
+    for a 520-bead chain cost about what the peaks' arithmetic does.  Numba gives callees their caller's
+    flags, so only functions that never allocate may be called from here."""
     (peak_every, use_hermite, do_force, peak_f, peak_t, do_ke, peak_ke, do_pc, pc_idx, pc_second, peak_c, peak_ct,
      ring, rstep, count, rtot, rpc) = pk
     has2 = P[2]
