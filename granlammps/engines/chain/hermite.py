@@ -158,6 +158,25 @@ def _copy_row(src, dst):
 
 
 @njit(cache=True, nogil=True, **NO_RC)
+def _keep(step, ub, vb, ab, ring, rstep, count, do_pc, pc_idx, rpc, fsrc):
+    """Put this sample's u, v, a (and the observed contacts' forces) in its ring slot; returns the number
+    of samples before it (its slot is that % 3).  One copy loop a row: a loop storing to several arrays
+    needs pairwise run-time overlap checks, and past LLVM's limit (8) it is not vectorised (the fused
+    copy ran ~2x slower)."""
+    c = count[0]
+    s = c % 3
+    _copy_row(ub, ring[0][s])
+    _copy_row(vb, ring[1][s])
+    _copy_row(ab, ring[2][s])
+    rstep[s] = step
+    if do_pc:
+        for q in range(pc_idx.shape[0]):
+            rpc[s, q] = fsrc[pc_idx[q]]
+    count[0] = c + 1
+    return c
+
+
+@njit(cache=True, nogil=True, **NO_RC)
 def sample(step, dt, ub, vb, ab, P, m, ring, rstep, count, rtot, tot, do_force, peak_f, peak_t,
            do_ke, peak_ke, ke_t, do_pc, pc_idx, pc_second, rpc, fsrc, peak_c, peak_ct):
     """Keep this peak sample of one chain in its ring of three and refine the local maxima at the previous one.
@@ -165,22 +184,11 @@ def sample(step, dt, ub, vb, ab, P, m, ring, rstep, count, rtot, tot, do_force, 
     ring: (3, 3, n) u, v, a of the last three samples; rstep (3,) their steps; count (1,) samples so far;
     rtot (3, n) the sampled total forces (tot: this sample's), rpc (3, npc) the sampled contact forces
     (from fsrc, the forces of the observed contacts' kind).  ke_t: scratch for the KE peak's time."""
-    c = count[0]
+    c = _keep(step, ub, vb, ab, ring, rstep, count, do_pc, pc_idx, rpc, fsrc)
     s = c % 3
-    ru, rv, ra = ring[0], ring[1], ring[2]
     n = ub.shape[0]
-    # this sample's rows, one copy loop each: a loop storing to several arrays needs pairwise run-time
-    # overlap checks, and past LLVM's limit (8) it is not vectorised (the fused copy ran ~2x slower)
-    _copy_row(ub, ru[s])
-    _copy_row(vb, rv[s])
-    _copy_row(ab, ra[s])
     if do_force:
         _copy_row(tot, rtot[s])
-    rstep[s] = step
-    if do_pc:
-        for q in range(pc_idx.shape[0]):
-            rpc[s, q] = fsrc[pc_idx[q]]
-    count[0] = c + 1
     if c < 2:
         return
     sp, sm = (c - 2) % 3, (c - 1) % 3
@@ -199,20 +207,11 @@ def sample_total(step, dt, ub, vb, ab, f, P, m, ring, rstep, count, rtot, peak_f
     in one pass (:func:`_total_pass`), and the refinements only at a sample where some bead has such a
     maximum.  The same values as ``total_force``, ``_peaks`` and :func:`sample` (bit for bit); ~1 cycle a
     bead less (those passes took ~4.7 cycles a bead, this one and the copies ~3.6, measured on 1000 beads)."""
-    c = count[0]
+    c = _keep(step, ub, vb, ab, ring, rstep, count, do_pc, pc_idx, rpc, fsrc)
     s = c % 3
-    ru, rv, ra = ring[0], ring[1], ring[2]
     n = ub.shape[0]
-    _copy_row(ub, ru[s])
-    _copy_row(vb, rv[s])
-    _copy_row(ab, ra[s])
     sp, sm = (c + 1) % 3, (c + 2) % 3  # (c - 2) % 3, (c - 1) % 3
     due = _total_pass(step * dt, f, rtot[sp], rtot[sm], rtot[s], peak_f, peak_t, n, c >= 2)
-    rstep[s] = step
-    if do_pc:
-        for q in range(pc_idx.shape[0]):
-            rpc[s, q] = fsrc[pc_idx[q]]
-    count[0] = c + 1
     if c < 2:
         return
     if due:

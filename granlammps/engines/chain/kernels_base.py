@@ -121,8 +121,9 @@ def assemble(P, f, f2, acc):
         return
     acc[0] = ((-f[0] - f2[0]) + load) * inv_m[0]
     acc[1] = ((f[0] - f[1]) - f2[1]) * inv_m[1]
-    for i in range(2, n - 2):
-        acc[i] = (((f[i - 1] - f[i]) + f2[i - 2]) - f2[i]) * inv_m[i]
+    for j in range(n - 4):  # bead i = j + 2; indices written as j + offset: with f2[i - 2] LLVM did not
+        i = j + 2  # vectorise the loop (3.6 cycles a bead against 0.8, measured on 520 beads)
+        acc[i] = (((f[j + 1] - f[i]) + f2[j]) - f2[i]) * inv_m[i]
     acc[n - 2] = ((f[n - 3] - f[n - 2]) + f2[n - 4]) * inv_m[n - 2]
     acc[n - 1] = ((f[n - 2] + f2[n - 3]) - load) * inv_m[n - 1]
 
@@ -188,7 +189,8 @@ def total_force(f, has2, f2, tot):
         return
     tot[0] = (0.0 + f[0]) + f2[0]
     tot[1] = ((0.0 + f[1]) + f[0]) + f2[1]
-    for i in range(2, n - 2):
-        tot[i] = (((0.0 + f[i]) + f[i - 1]) + f2[i]) + f2[i - 2]
+    for j in range(n - 4):  # bead i = j + 2 (indexed from j, as in assemble, so that the loop vectorises)
+        i = j + 2
+        tot[i] = (((0.0 + f[i]) + f[j + 1]) + f2[i]) + f2[j]
     tot[n - 2] = ((0.0 + f[n - 2]) + f[n - 3]) + f2[n - 4]
     tot[n - 1] = (0.0 + f[n - 2]) + f2[n - 3]
