@@ -10,7 +10,9 @@ stops there, ``PeakContactForce.stop_probe``, and a group in which some wave has
 not passed is run again for longer).  The chain engine integrates only the beads
 the wave has reached (:mod:`granlammps.engines.chain.window`).  Solitary waves are the local minima of
 the amplitude loss 1 - F(500)/F(100) over eps, refined by batched grid rounds
-(:func:`granlammps.analysis.minima.refine_minima`); the maximum-decay cases the
+(:func:`granlammps.analysis.minima.refine_minima`) or, where the sizes say
+``refine_method = "brent"`` (dimer-sw-map), by Brent's method
+(:func:`granlammps.analysis.minima.brent_minima`); the maximum-decay cases the
 minima of F(500) between two solitary waves.  Forces in units of K1 R1^(3/2):
 a heavy-heavy contact force is (u_i - u_{i+2})^(3/2) with u in R1.
 """
@@ -149,17 +151,20 @@ class Scanner:
 
     def loss(self, eps) -> np.ndarray:
         """Amplitude loss 1 - F(500)/F(100) for ``eps``."""
-        F, _ = self.amplitudes(eps)
-        return 1.0 - F[:, 1] / F[:, 0]
+        return amplitude_loss(self.amplitudes(eps)[0])
 
     def far_amplitude(self, eps) -> np.ndarray:
         return self.amplitudes(eps)[0][:, 1]
 
 
+def amplitude_loss(F: np.ndarray) -> np.ndarray:
+    """The amplitude loss 1 - F(500)/F(100) of the peak forces F (E, 2) at the two monitored contacts."""
+    return 1.0 - F[:, 1] / F[:, 0]
+
+
 def sw_brackets(sz: dict, eps: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, list]:
     """Grid indices of the solitary waves (minima of the loss) and their brackets (eps[i-1], eps[i+1])."""
-    loss = 1.0 - F[:, 1] / F[:, 0]
-    i_sw = local_minima(loss, sz["sw_prominence"], sz["sw_prominence_rel"])
+    i_sw = local_minima(amplitude_loss(F), sz["sw_prominence"], sz["sw_prominence_rel"])
     return i_sw, [(eps[i - 1], eps[i + 1]) for i in i_sw]
 
 
@@ -179,7 +184,7 @@ def refined(f, brackets: list, sz: dict) -> tuple[np.ndarray, np.ndarray, int]:
 def solitary_waves(scan: Scanner, eps: np.ndarray, F: np.ndarray) -> dict:
     """Solitary-wave and maximum-decay eps from the grid (eps, F) and their refinement."""
     sz = scan.sz
-    loss = 1.0 - F[:, 1] / F[:, 0]
+    loss = amplitude_loss(F)
     i_sw, br = sw_brackets(sz, eps, F)
     sw, sw_loss, n_sw = refined(scan.loss, br, sz)
     md_br = []
