@@ -291,11 +291,9 @@ def _abort_other_ranks() -> None:
         return
     import traceback
 
-    traceback.print_exc()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    mpi.COMM_WORLD.Abort(1)
-    os._exit(1)  # MPICH's MPI_Abort may return before the process manager ends the job
+    from granlammps.mpi_abort import abort_world
+
+    abort_world(mpi, 1, traceback.format_exc())
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ collective, end instead of hanging.
 from __future__ import annotations
 
 import contextlib
-import os
 import tempfile
 import time
 from pathlib import Path
@@ -350,8 +349,9 @@ def _fail(exc: Exception, comm, MPI, lammps_mod, name: str, log) -> None:
     ``MPI_Abort`` (2 for a LAMMPS error, 1 for any other exception) when other ranks may be waiting for
     this one (an error of this rank alone, or of a sub-group of the world).  Returns for an exception
     to re-raise unchanged (one process, not a LAMMPS error)."""
-    import sys
     import traceback
+
+    from granlammps.mpi_abort import abort_world
 
     one_rank = isinstance(exc, getattr(lammps_mod, "MPIAbortException", ()))
     from_lammps = one_rank or (type(exc) is Exception and str(exc).lstrip().startswith("ERROR"))
@@ -364,15 +364,8 @@ def _fail(exc: Exception, comm, MPI, lammps_mod, name: str, log) -> None:
         if from_lammps:
             raise LammpsRunError(msg) from exc
         return
-    if from_lammps:
-        print(f"granlammps: error (rank {MPI.COMM_WORLD.rank}): {msg}", file=sys.stderr, flush=True)
-    else:
-        traceback.print_exc()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    code = 2 if from_lammps else 1
-    MPI.COMM_WORLD.Abort(code)
-    os._exit(code)  # MPICH's MPI_Abort may return to the caller before the process manager ends the job
+    line = f"granlammps: error (rank {MPI.COMM_WORLD.rank}): {msg}"
+    abort_world(MPI, 2 if from_lammps else 1, line if from_lammps else traceback.format_exc())
 
 
 def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:

@@ -1,0 +1,71 @@
+"""Ending an MPI job from one rank without losing the message it printed last.
+
+Under ``mpirun`` a rank's stdout and stderr are pipes read by the process manager's proxy (MPICH's
+Hydra), and ``MPI_Abort`` reaches the same proxy on another channel.  When the proxy handles the abort
+before it has read the pipe, it kills the job and the text still in the pipe is lost: under load,
+``traceback.print_exc`` (one write per line) then arrived as its first line only, about one run in 60
+with four busy loops on two cores (``tests/test_faults_mpi.py`` failed in CI once this way).
+:func:`abort_world` writes the message in one write, waits until the proxy has read the pipes (bounded,
+see :data:`DRAIN_TIMEOUT_S`), and only then calls ``MPI_Abort``.
+"""
+from __future__ import annotations
+
+import array
+import fcntl
+import os
+import stat
+import sys
+import termios
+import time
+
+#: longest wait (s) for the process manager to read this rank's output pipes before aborting anyway
+DRAIN_TIMEOUT_S = 5.0
+#: poll interval (s) of that wait
+_POLL_S = 0.005
+
+
+def pending_bytes(fd: int) -> int:
+    """Bytes written to the pipe ``fd`` and not yet read by its reader; 0 when ``fd`` is not a pipe
+    (a file or terminal keeps what was written; a terminal's count would be its typed input)."""
+    try:
+        if not stat.S_ISFIFO(os.fstat(fd).st_mode):
+            return 0
+        buf = array.array("i", [0])
+        fcntl.ioctl(fd, termios.FIONREAD, buf, True)
+    except OSError:
+        return 0
+    return buf[0]
+
+
+def _output_fds() -> list[int]:
+    """The file descriptors behind ``sys.stdout`` and ``sys.stderr`` (1 and 2 unless redirected)."""
+    fds = []
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            fds.append(stream.fileno())
+        except (AttributeError, OSError, ValueError):  # closed, or not backed by a descriptor
+            pass
+    return fds
+
+
+def wait_drained(fds, timeout: float = DRAIN_TIMEOUT_S) -> bool:
+    """Wait until every pipe of ``fds`` has been read empty, at most ``timeout`` seconds.  True when
+    drained, False on timeout (a reader that stopped reading)."""
+    deadline = time.monotonic() + timeout
+    while any(pending_bytes(fd) for fd in fds):
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(_POLL_S)
+    return True
+
+
+def abort_world(MPI, code: int, message: str = "") -> None:
+    """Print ``message`` (one write, on stderr), let the process manager read this rank's stdout and
+    stderr, then ``MPI_Abort(COMM_WORLD, code)``; never returns."""
+    if message:
+        sys.stderr.write(message if message.endswith("\n") else message + "\n")
+    sys.stdout.flush()
+    sys.stderr.flush()
+    wait_drained(_output_fds())
+    MPI.COMM_WORLD.Abort(code)
+    os._exit(code)  # MPICH's MPI_Abort may return before the process manager ends the job
