@@ -364,8 +364,9 @@ def _fail(exc: Exception, comm, MPI, lammps_mod, name: str, log) -> None:
         if from_lammps:
             raise LammpsRunError(msg) from exc
         return
-    line = f"granlammps: error (rank {MPI.COMM_WORLD.rank}): {msg}"
-    abort_world(MPI, 2 if from_lammps else 1, line if from_lammps else traceback.format_exc())
+    if from_lammps:
+        abort_world(MPI, 2, f"granlammps: error (rank {MPI.COMM_WORLD.rank}): {msg}")
+    abort_world(MPI, 1, traceback.format_exc())
 
 
 def _drive(lmp, comm, p, observers, dt, steps, progress) -> dict:
